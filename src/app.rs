@@ -1,0 +1,166 @@
+//! The commands behind the CLI, as library functions returning `Result` (only `main` prints
+//! errors and exits).
+
+use crate::backend::{cpu, BackendChoice};
+use crate::error::Error;
+use crate::output::{atomic::write_atomic, fmt_f64, results, summary};
+use crate::scene::Scene;
+use crate::sim::{run_record, Precision, Record};
+use std::path::{Path, PathBuf};
+
+/// Load a scene file, or the embedded default when `path` is None.
+pub fn load_scene(path: Option<&Path>) -> Result<Scene, Error> {
+    Ok(match path {
+        Some(p) => Scene::from_file(p)?,
+        None => Scene::default_scene(),
+    })
+}
+
+/// Output folder: `--out`, else the scene's `output.dir`, else `out/<name>/`.
+pub fn out_dir(scene: &Scene, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf)
+        .or_else(|| scene.output.dir.as_ref().map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name))
+}
+
+/// Options of `softsweep run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Backend.
+    pub backend: BackendChoice,
+    /// Precision.
+    pub precision: Precision,
+    /// Output folder.
+    pub out: Option<PathBuf>,
+    /// `key=value` overrides.
+    pub sets: Vec<String>,
+    /// No progress output.
+    pub quiet: bool,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Output folder.
+    pub dir: PathBuf,
+    /// The summary written.
+    pub summary: serde_json::Value,
+}
+
+/// `softsweep run`: evaluate every case, write results.csv and summary.json.
+pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Error> {
+    let mut scene = load_scene(scene_path)?;
+    scene.apply_overrides(&opt.sets)?;
+    let backend = match opt.backend {
+        BackendChoice::Cpu => "cpu",
+        BackendChoice::Auto => {
+            if !opt.quiet {
+                eprintln!("softsweep: backend auto -> cpu (the GPU backend is not built yet)");
+            }
+            "cpu"
+        }
+        BackendChoice::Gpu => {
+            return Err(Error::Unsupported(
+                "--backend gpu: the WGSL backend is not built yet; use --backend cpu".into(),
+            ))
+        }
+    };
+    let n = scene.case_count();
+    let quiet = opt.quiet;
+    let t0 = std::time::Instant::now();
+    let last = std::sync::Mutex::new(std::time::Instant::now());
+    let progress = |d: usize| {
+        if quiet {
+            return;
+        }
+        let mut l = last.lock().unwrap();
+        if l.elapsed().as_secs_f64() >= 2.0 || d == n {
+            *l = std::time::Instant::now();
+            let el = t0.elapsed().as_secs_f64();
+            eprintln!("softsweep: {d}/{n} cases, {:.0} cases/s, {el:.1} s", d as f64 / el.max(1e-9));
+        }
+    };
+    let outcomes = cpu::run_sweep(&scene, opt.precision, &progress);
+    let elapsed = t0.elapsed().as_secs_f64();
+    let info = summary::RunInfo {
+        backend: backend.into(),
+        precision: opt.precision.as_str().into(),
+        device: cpu_name(),
+        threads: rayon::current_num_threads(),
+        elapsed_s: elapsed,
+    };
+    let sum = summary::summary(&scene, &outcomes, &info);
+    let dir = out_dir(&scene, opt.out.as_deref());
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes))?;
+    write_atomic(&dir.join("summary.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(w, b"\n")
+    })?;
+    Ok(RunReport { dir, summary: sum })
+}
+
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+/// Options of `softsweep simulate`.
+#[derive(Debug, Clone)]
+pub struct SimulateOptions {
+    /// `key=value` overrides.
+    pub sets: Vec<String>,
+    /// Flat case index of the scene's sweep (default: the base values, axes ignored).
+    pub case: Option<usize>,
+    /// Output folder.
+    pub out: Option<PathBuf>,
+    /// Samples per cycle.
+    pub samples: usize,
+    /// Write every cycle from rest, not only the evaluated steady cycle.
+    pub all_cycles: bool,
+    /// Precision.
+    pub precision: Precision,
+}
+
+/// `softsweep simulate`: one case's trajectory (time, input, V_i, P_i, q_i) to trajectory.csv.
+pub fn simulate(scene_path: Option<&Path>, opt: &SimulateOptions) -> Result<(PathBuf, crate::sim::Outcome), Error> {
+    let mut scene = load_scene(scene_path)?;
+    let mut params = match opt.case {
+        Some(c) => {
+            if c >= scene.case_count() {
+                return Err(Error::Override { arg: format!("--case {c}"), message: format!("the scene has {} cases", scene.case_count()) });
+            }
+            scene.params(c)
+        }
+        None => scene.base.clone(),
+    };
+    scene.base = params.clone();
+    scene.apply_overrides(&opt.sets)?;
+    params = scene.base.clone();
+    let case = params.resolve();
+    let record = if opt.all_cycles { Record::AllCycles { samples: opt.samples } } else { Record::SteadyCycle { samples: opt.samples } };
+    let (o, samples) = run_record(&case.robot, &case.events, &case.solver, opt.precision, record);
+    let n = params.n();
+    let dir = out_dir(&scene, opt.out.as_deref());
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let path = dir.join("trajectory.csv");
+    write_atomic(&path, |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        let mut h = vec!["t".to_string(), "u".to_string()];
+        h.extend((1..=n).map(|i| format!("v{i}")));
+        h.extend((1..=n).map(|i| format!("p{i}")));
+        h.extend((1..=n).map(|i| format!("q{i}")));
+        cw.write_record(&h)?;
+        for s in &samples {
+            let mut r = vec![fmt_f64(s.t), fmt_f64(s.u)];
+            r.extend(s.v.iter().map(|v| fmt_f64(*v)));
+            r.extend(s.p.iter().map(|v| fmt_f64(*v)));
+            r.extend(s.q.iter().map(|v| fmt_f64(*v)));
+            cw.write_record(&r)?;
+        }
+        cw.flush()
+    })?;
+    Ok((path, o))
+}

@@ -1,0 +1,65 @@
+//! Error types. Library code returns these; only `main` prints and exits.
+
+use std::path::PathBuf;
+
+/// A problem with a scene file, located by line/column or by key path.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{file}: cannot read the scene: {source}")]
+    Io {
+        /// File.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, has an unknown key or a value of the wrong type.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        /// File.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What was expected.
+        message: String,
+    },
+    /// A value is out of range or inconsistent.
+    #[error("{file}: `{key}`: {message}")]
+    Invalid {
+        /// File.
+        file: String,
+        /// Dotted key path of the offending value.
+        key: String,
+        /// What was expected.
+        message: String,
+    },
+}
+
+/// Top-level error of a softsweep command.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Scene problem.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A `--set key=value` override is malformed.
+    #[error("--set {arg}: {message}")]
+    Override {
+        /// The argument as given.
+        arg: String,
+        /// What was expected.
+        message: String,
+    },
+    /// Writing an output failed.
+    #[error("{}: cannot write: {source}", path.display())]
+    Output {
+        /// Path.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A requested feature or backend is not available.
+    #[error("{0}")]
+    Unsupported(String),
+}

@@ -1,0 +1,16 @@
+//! softsweep: design-space sweeps of serially actuated soft robots (seed 000) on CPU and GPU.
+//!
+//! The pipeline is visible in the modules: [`scene`] (parse + validate) -> [`model`]
+//! (equations) -> [`method`] (integrators) -> [`sim`] (one case: cycles, events, objective)
+//! -> [`backend`] (cpu; gpu in a later issue) -> [`output`] (csv, json).
+#![warn(missing_docs)]
+
+pub mod method;
+pub mod model;
+pub mod real;
+pub mod sim;
+pub mod app;
+pub mod backend;
+pub mod error;
+pub mod output;
+pub mod scene;

@@ -1,0 +1,123 @@
+//! softsweep command line. Only this file prints errors and sets the exit code.
+
+use clap::{Parser, Subcommand};
+use softsweep::app;
+use softsweep::backend::BackendChoice;
+use softsweep::sim::Precision;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "softsweep", version, about = "Design-space sweeps of serially actuated soft robots (seed 000)")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Evaluate every case of a scene; write results.csv and summary.json.
+    Run {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml).
+        scene: Option<PathBuf>,
+        /// Backend.
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: BackendChoice,
+        /// Precision.
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// Output folder (default: out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scalar of the scene: key=value (repeatable; pins a swept key).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Integrate one case and write its trajectory (time, input, V_i, P_i, q_i).
+    Simulate {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml).
+        scene: Option<PathBuf>,
+        /// Override a scalar: key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Take the values of this flat case index of the scene's sweep.
+        #[arg(long)]
+        case: Option<usize>,
+        /// Output folder (default: out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Samples per cycle.
+        #[arg(long, default_value_t = 2000)]
+        samples: usize,
+        /// Write every cycle from rest instead of the evaluated steady cycle.
+        #[arg(long)]
+        all_cycles: bool,
+        /// Precision.
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+    },
+    /// Parse and validate a scene; print its case count and axes.
+    Check {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml).
+        scene: Option<PathBuf>,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let r: Result<(), softsweep::error::Error> = (|| {
+        match cli.cmd {
+            Cmd::Run { scene, backend, precision, out, sets, quiet } => {
+                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, quiet })?;
+                let s = &rep.summary;
+                println!(
+                    "softsweep: {} cases in {:.3} s ({:.0} cases/s, {} {}) -> {}",
+                    s["cases"],
+                    s["elapsed_s"].as_f64().unwrap_or(0.0),
+                    s["cases_per_s"].as_f64().unwrap_or(0.0),
+                    s["backend"].as_str().unwrap_or(""),
+                    s["precision"].as_str().unwrap_or(""),
+                    rep.dir.display()
+                );
+                println!("status: {}", s["status_counts"]);
+                println!("best: {}", s["best"]);
+            }
+            Cmd::Simulate { scene, sets, case, out, samples, all_cycles, precision } => {
+                let (path, o) =
+                    app::simulate(scene.as_deref(), &app::SimulateOptions { sets, case, out, samples, all_cycles, precision })?;
+                println!(
+                    "softsweep: {} -> j_vol {:.6} v_fwd {:.6} v_rev {:.6} t_b {:?} t_c {:?} t_e {:?} t_f {:?} cycles {} status {} steps {} rejected {} rhs {} jac {}",
+                    path.display(),
+                    o.j_vol,
+                    o.v_fwd,
+                    o.v_rev,
+                    o.t_b,
+                    o.t_c,
+                    o.t_e,
+                    o.t_f,
+                    o.cycles,
+                    o.status.as_str(),
+                    o.stats.steps,
+                    o.stats.rejected,
+                    o.stats.rhs_evals,
+                    o.stats.jac_evals
+                );
+            }
+            Cmd::Check { scene } => {
+                let s = app::load_scene(scene.as_deref())?;
+                println!("{}: {} segments, {} cases", s.source, s.base.n(), s.case_count());
+                for a in &s.axes {
+                    println!("  axis {} ({}): {} values in [{}, {}]", a.name, a.key.canonical(), a.values.len(),
+                        a.values.iter().cloned().fold(f64::INFINITY, f64::min), a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+                }
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = r {
+        eprintln!("softsweep: error: {e}");
+        std::process::exit(2);
+    }
+}

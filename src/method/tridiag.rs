@@ -1,0 +1,128 @@
+//! Tridiagonal matrices of the serial chain and their O(N) LU solve (Thomas algorithm).
+//!
+//! Hand-written on purpose: the robot's Jacobian couples each actuator only to its neighbours,
+//! so the Rosenbrock matrix I/(h gamma) - J is tridiagonal; the Thomas algorithm solves it in
+//! O(N) with no allocation, and the WGSL kernels use the same algorithm (nalgebra's dense LU
+//! is O(N^3) and not available in a shader). Tests check it against nalgebra's LU.
+
+use crate::real::Real;
+
+/// A tridiagonal N x N matrix: `sub[i]` = M[i][i-1] (sub[0] unused), `diag[i]` = M[i][i],
+/// `sup[i]` = M[i][i+1] (sup[N-1] unused).
+#[derive(Debug, Clone, Copy)]
+pub struct Tridiag<T: Real, const N: usize> {
+    /// Sub-diagonal.
+    pub sub: [T; N],
+    /// Diagonal.
+    pub diag: [T; N],
+    /// Super-diagonal.
+    pub sup: [T; N],
+}
+
+/// LU factors of a tridiagonal matrix without pivoting.
+#[derive(Debug, Clone, Copy)]
+pub struct TridiagLu<T: Real, const N: usize> {
+    m: [T; N],
+    w: [T; N],
+    sup: [T; N],
+}
+
+impl<T: Real, const N: usize> Tridiag<T, N> {
+    /// Zero matrix.
+    pub fn zero() -> Self {
+        Tridiag { sub: [T::zero(); N], diag: [T::zero(); N], sup: [T::zero(); N] }
+    }
+    /// Matrix-vector product.
+    pub fn mul(&self, x: &[T; N]) -> [T; N] {
+        let mut y = [T::zero(); N];
+        for i in 0..N {
+            let mut s = self.diag[i] * x[i];
+            if i > 0 {
+                s += self.sub[i] * x[i - 1];
+            }
+            if i + 1 < N {
+                s += self.sup[i] * x[i + 1];
+            }
+            y[i] = s;
+        }
+        y
+    }
+    /// Factor `shift * I - self` (the Rosenbrock matrix with shift = 1/(h gamma)).
+    /// Returns None when a pivot is zero or not finite.
+    pub fn factor_shifted(&self, shift: T) -> Option<TridiagLu<T, N>> {
+        let mut m = [T::zero(); N];
+        let mut w = [T::zero(); N];
+        let mut sup = [T::zero(); N];
+        for i in 0..N {
+            sup[i] = -self.sup[i];
+        }
+        w[0] = shift - self.diag[0];
+        let tiny = T::min_positive_value();
+        if !(w[0].abs() > tiny) || !w[0].is_finite() {
+            return None;
+        }
+        for i in 1..N {
+            m[i] = -self.sub[i] / w[i - 1];
+            w[i] = (shift - self.diag[i]) - m[i] * sup[i - 1];
+            if !(w[i].abs() > tiny) || !w[i].is_finite() {
+                return None;
+            }
+        }
+        Some(TridiagLu { m, w, sup })
+    }
+}
+
+impl<T: Real, const N: usize> TridiagLu<T, N> {
+    /// Solve (shift I - A) x = b.
+    #[inline]
+    pub fn solve(&self, b: &[T; N]) -> [T; N] {
+        let mut z = *b;
+        for i in 1..N {
+            z[i] = z[i] - self.m[i] * z[i - 1];
+        }
+        let mut x = [T::zero(); N];
+        x[N - 1] = z[N - 1] / self.w[N - 1];
+        for i in (0..N - 1).rev() {
+            x[i] = (z[i] - self.sup[i] * x[i + 1]) / self.w[i];
+        }
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    #[test]
+    fn thomas_matches_nalgebra_lu() {
+        let a = Tridiag::<f64, 4> {
+            sub: [0.0, 0.3, -1.2, 0.7],
+            diag: [-2.0, -3.5, -1.0, -4.0],
+            sup: [0.5, 1.1, -0.4, 0.0],
+        };
+        let shift = 2.5;
+        let b = [1.0, -2.0, 0.5, 3.0];
+        let x = a.factor_shifted(shift).unwrap().solve(&b);
+        let mut dense = DMatrix::<f64>::zeros(4, 4);
+        for i in 0..4 {
+            dense[(i, i)] = shift - a.diag[i];
+            if i > 0 {
+                dense[(i, i - 1)] = -a.sub[i];
+            }
+            if i < 3 {
+                dense[(i, i + 1)] = -a.sup[i];
+            }
+        }
+        let xr = dense.lu().solve(&DVector::from_row_slice(&b)).unwrap();
+        for i in 0..4 {
+            assert!((x[i] - xr[i]).abs() < 1e-13, "{} vs {}", x[i], xr[i]);
+        }
+    }
+
+    #[test]
+    fn singular_pivot_is_reported() {
+        let a = Tridiag::<f64, 2> { sub: [0.0, 1.0], diag: [1.0, 0.0], sup: [1.0, 0.0] };
+        assert!(a.factor_shifted(1.0).is_none());
+    }
+}

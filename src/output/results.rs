@@ -1,0 +1,62 @@
+//! results.csv: one row per case, in case order (row-major over the axes, last axis fastest).
+//!
+//! Columns: `case`, one per swept key (named as written in the scene), `k1..kN` (effective
+//! valve coefficients), `j_vol, v_fwd, v_rev, t_b, t_c, t_e, t_f`, `v<i>_min, v<i>_max` per
+//! actuator, `nonmonotone, cycles, status, message`, and with `output.work = true` the work
+//! counters `steps, rejected, rhs_evals, jac_evals`.
+
+use super::{fmt_f64, fmt_opt};
+use crate::scene::Scene;
+use crate::sim::Outcome;
+use std::io::Write;
+
+/// Header row of results.csv for a scene.
+pub fn header(scene: &Scene) -> Vec<String> {
+    let n = scene.base.n();
+    let mut h = vec!["case".to_string()];
+    h.extend(scene.axes.iter().map(|a| a.name.clone()));
+    h.extend((1..=n).map(|i| format!("k{i}")));
+    h.extend(["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f"].map(String::from));
+    for i in 1..=n {
+        h.push(format!("v{i}_min"));
+        h.push(format!("v{i}_max"));
+    }
+    h.extend(["nonmonotone", "cycles", "status", "message"].map(String::from));
+    if scene.output.work {
+        h.extend(["steps", "rejected", "rhs_evals", "jac_evals"].map(String::from));
+    }
+    h
+}
+
+/// One data row.
+pub fn row(scene: &Scene, idx: usize, o: &Outcome) -> Vec<String> {
+    let p = scene.params(idx);
+    let mut r = vec![idx.to_string()];
+    r.extend(scene.values(idx).into_iter().map(fmt_f64));
+    r.extend((0..p.n()).map(|i| fmt_f64(p.k(i))));
+    r.extend([o.j_vol, o.v_fwd, o.v_rev].map(fmt_f64));
+    r.extend([o.t_b, o.t_c, o.t_e, o.t_f].map(fmt_opt));
+    for i in 0..p.n() {
+        r.push(fmt_f64(o.v_min[i]));
+        r.push(fmt_f64(o.v_max[i]));
+    }
+    r.push(if o.nonmonotone { "1" } else { "0" }.into());
+    r.push(o.cycles.to_string());
+    r.push(o.status.as_str().into());
+    r.push(o.message.clone());
+    if scene.output.work {
+        r.extend([o.stats.steps, o.stats.rejected, o.stats.rhs_evals, o.stats.jac_evals].map(|v| v.to_string()));
+    }
+    r
+}
+
+/// Write results.csv rows to `w`.
+pub fn write(w: &mut dyn Write, scene: &Scene, outcomes: &[Outcome]) -> std::io::Result<()> {
+    let mut cw = csv::Writer::from_writer(w);
+    cw.write_record(header(scene))?;
+    for (i, o) in outcomes.iter().enumerate() {
+        cw.write_record(row(scene, i, o))?;
+    }
+    cw.flush()?;
+    Ok(())
+}

@@ -1,0 +1,112 @@
+//! summary.json: what ran, on what, how long, how many cases per status, and the best case.
+
+use crate::scene::Scene;
+use crate::sim::{Outcome, Status};
+use serde_json::{json, Map, Value};
+
+/// How a sweep was run.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// "cpu".
+    pub backend: String,
+    /// "f64" / "f32".
+    pub precision: String,
+    /// Device or CPU description.
+    pub device: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall time of the evaluation in s.
+    pub elapsed_s: f64,
+}
+
+/// Index of the case with the largest J_vol among cases whose objective is defined
+/// (lowest index on ties).
+pub fn best_case(outcomes: &[Outcome]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (i, o) in outcomes.iter().enumerate() {
+        if o.status.has_objective() && o.j_vol.is_finite() && best.is_none_or(|b| o.j_vol > outcomes[b].j_vol) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The best case as a JSON object (swept keys, K, outputs).
+pub fn case_json(scene: &Scene, idx: usize, o: &Outcome) -> Value {
+    let p = scene.params(idx);
+    let mut m = Map::new();
+    m.insert("case".into(), json!(idx));
+    for (a, v) in scene.axes.iter().zip(scene.values(idx)) {
+        m.insert(a.name.clone(), num(v));
+    }
+    for i in 0..p.n() {
+        m.insert(format!("k{}", i + 1), num(p.k(i)));
+    }
+    m.insert("j_vol".into(), num(o.j_vol));
+    m.insert("v_fwd".into(), num(o.v_fwd));
+    m.insert("v_rev".into(), num(o.v_rev));
+    for (k, v) in [("t_b", o.t_b), ("t_c", o.t_c), ("t_e", o.t_e), ("t_f", o.t_f)] {
+        m.insert(k.into(), v.map(num).unwrap_or(Value::Null));
+    }
+    m.insert("cycles".into(), json!(o.cycles));
+    m.insert("status".into(), json!(o.status.as_str()));
+    Value::Object(m)
+}
+
+/// Build summary.json.
+pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
+    let mut counts = Map::new();
+    for s in Status::ALL {
+        let c = outcomes.iter().filter(|o| o.status == s).count();
+        if c > 0 {
+            counts.insert(s.as_str().into(), json!(c));
+        }
+    }
+    let mut work = crate::method::Stats::default();
+    for o in outcomes {
+        work.add(&o.stats);
+    }
+    let b = &scene.base;
+    let axes: Vec<Value> = scene
+        .axes
+        .iter()
+        .map(|a| {
+            json!({
+                "key": a.name, "canonical": a.key.canonical(), "count": a.values.len(),
+                "min": a.values.iter().cloned().fold(f64::INFINITY, f64::min),
+                "max": a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                "log": a.log,
+            })
+        })
+        .collect();
+    json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash, "description": scene.description },
+        "cases": outcomes.len(),
+        "backend": info.backend,
+        "precision": info.precision,
+        "device": info.device,
+        "threads": info.threads,
+        "elapsed_s": info.elapsed_s,
+        "cases_per_s": if info.elapsed_s > 0.0 { outcomes.len() as f64 / info.elapsed_s } else { 0.0 },
+        "order": "row-major: the first axis varies slowest, the last fastest",
+        "axes": axes,
+        "solver": {
+            "method": b.method, "rtol": b.rtol, "atol": b.atol, "dt": b.dt, "cycles": b.cycles,
+            "steady_tol": b.steady_tol, "min_cycles": b.min_cycles, "max_cycles": b.max_cycles, "max_steps": b.max_steps,
+        },
+        "status_counts": counts,
+        "nonmonotone_cases": outcomes.iter().filter(|o| o.nonmonotone).count(),
+        "work": work,
+        "best": best_case(outcomes).map(|i| case_json(scene, i, &outcomes[i])).unwrap_or(Value::Null),
+    })
+}

@@ -1,0 +1,560 @@
+//! One case end to end: integrate cycle after cycle from rest until the cyclic steady state,
+//! locate the events t_B, t_C, t_E, t_F on the dense output of the evaluated cycle and form
+//! the objective (seed 000 eq. 22-24, read as in MODEL-NOTES section 1).
+//!
+//! Time is cycle-local (each cycle runs on [0, period]), so event times are those of Fig. 12
+//! and f32 keeps its resolution over any number of cycles.
+
+use crate::method::{integrate, Budget, Dense, Failure, Method, NoObserver, Observer, Stats};
+use crate::model::input::{Span, Window};
+use crate::model::{Robot, RobotParams};
+use crate::real::Real;
+
+/// Event volumes and the objective's weights (seed 000 Fig. 2, eq. 22-24).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct EventSpec {
+    /// Contact volume coefficient V_c (spirals touch the cannula).
+    pub contact: f64,
+    /// Anchoring volume coefficient V_a.
+    pub anchor: f64,
+    /// Index (0-based) of the front anchor (Act 1).
+    pub front: usize,
+    /// Index of the extender (Act 2).
+    pub extender: usize,
+    /// Index of the rear anchor (last actuator).
+    pub rear: usize,
+    /// Weights c1, c2, c3 of eq. 24.
+    pub weights: [f64; 3],
+}
+
+/// Solver settings of a case.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SolverSettings {
+    /// Method and its accuracy setting.
+    #[serde(skip)]
+    pub method: Method,
+    /// Fixed number of cycles (the last is evaluated); None: run to the cyclic steady state.
+    pub cycles: Option<u32>,
+    /// Steady state: max_i |x_i(end of cycle) - x_i(start of cycle)| <= steady_tol.
+    pub steady_tol: f64,
+    /// Fewest cycles before the steady state may be declared.
+    pub min_cycles: u32,
+    /// Cycle cap.
+    pub max_cycles: u32,
+    /// Step budget of the whole case (accepted + rejected).
+    pub max_steps: u64,
+}
+
+/// Per-case status. Order of precedence: failures first, then `no_steady_state`, then
+/// `event_missing`, then `ok`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// All events found on a steady cycle.
+    Ok,
+    /// One or more events missing; their windows contribute 0 to J_vol.
+    EventMissing,
+    /// The cycle cap was reached before the steady-state tolerance; results are of the last cycle.
+    NoSteadyState,
+    /// The step budget ran out.
+    MaxSteps,
+    /// The step size underflowed.
+    StepTooSmall,
+    /// The state became NaN or infinite.
+    NonFinite,
+    /// The case's parameters are invalid (e.g. a swept combination violates a constraint).
+    Invalid,
+}
+
+impl Status {
+    /// Name as written in results.csv.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::EventMissing => "event_missing",
+            Status::NoSteadyState => "no_steady_state",
+            Status::MaxSteps => "max_steps",
+            Status::StepTooSmall => "step_too_small",
+            Status::NonFinite => "non_finite",
+            Status::Invalid => "invalid",
+        }
+    }
+    /// All statuses, in order.
+    pub const ALL: [Status; 7] = [
+        Status::Ok,
+        Status::EventMissing,
+        Status::NoSteadyState,
+        Status::MaxSteps,
+        Status::StepTooSmall,
+        Status::NonFinite,
+        Status::Invalid,
+    ];
+    /// Whether the objective is defined (the integration finished).
+    pub fn has_objective(&self) -> bool {
+        matches!(self, Status::Ok | Status::EventMissing | Status::NoSteadyState)
+    }
+}
+
+impl From<Failure> for Status {
+    fn from(f: Failure) -> Self {
+        match f {
+            Failure::MaxSteps => Status::MaxSteps,
+            Failure::StepTooSmall => Status::StepTooSmall,
+            Failure::NonFinite => Status::NonFinite,
+        }
+    }
+}
+
+/// Result of one case.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Outcome {
+    /// J_vol (eq. 24); NaN when the status has no objective.
+    pub j_vol: f64,
+    /// V_fwd (eq. 22).
+    pub v_fwd: f64,
+    /// V_rev (eq. 23).
+    pub v_rev: f64,
+    /// Event times in s within the evaluated cycle (None: not found).
+    pub t_b: Option<f64>,
+    /// t_C.
+    pub t_c: Option<f64>,
+    /// t_E.
+    pub t_e: Option<f64>,
+    /// t_F.
+    pub t_f: Option<f64>,
+    /// Per-actuator smallest volume coefficient V over the evaluated cycle.
+    pub v_min: Vec<f64>,
+    /// Per-actuator largest V over the evaluated cycle.
+    pub v_max: Vec<f64>,
+    /// Cycles integrated (the last one is evaluated).
+    pub cycles: u32,
+    /// Status.
+    pub status: Status,
+    /// Explanation for a non-ok status (empty for ok).
+    pub message: String,
+    /// The evaluated cycle visits volumes where an accumulator's dP/dV <= 0.
+    pub nonmonotone: bool,
+    /// Work counters over all cycles.
+    pub stats: Stats,
+    /// Largest change of the state over the last cycle (the steady-state residual).
+    pub cycle_residual: f64,
+}
+
+impl Outcome {
+    /// An outcome for a case that could not be evaluated at all.
+    pub fn invalid(n: usize, message: String) -> Self {
+        Outcome {
+            j_vol: f64::NAN,
+            v_fwd: f64::NAN,
+            v_rev: f64::NAN,
+            t_b: None,
+            t_c: None,
+            t_e: None,
+            t_f: None,
+            v_min: vec![f64::NAN; n],
+            v_max: vec![f64::NAN; n],
+            cycles: 0,
+            status: Status::Invalid,
+            message,
+            nonmonotone: false,
+            stats: Stats::default(),
+            cycle_residual: f64::NAN,
+        }
+    }
+}
+
+/// One sample of a trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Cycle-local time (s) plus the cycle's start time.
+    pub t: f64,
+    /// Input in Pa.
+    pub u: f64,
+    /// Volume coefficients V_i.
+    pub v: Vec<f64>,
+    /// Pressures in Pa.
+    pub p: Vec<f64>,
+    /// Valve flows in m^3/s.
+    pub q: Vec<f64>,
+}
+
+struct CycleObserver<T: Real, const N: usize> {
+    window: Window,
+    /// Cycle-local start time of the current piece (observer times are piece-local).
+    offset: f64,
+    xa: T,
+    xc: T,
+    front: usize,
+    ext: usize,
+    rear: usize,
+    tb: Option<(f64, T)>,
+    tc: Option<(f64, T)>,
+    te: Option<(f64, T)>,
+    tf: Option<(f64, T)>,
+    xmin: [T; N],
+    xmax: [T; N],
+}
+
+impl<T: Real, const N: usize> CycleObserver<T, N> {
+    fn new(ev: &EventSpec, y0: &[T; N]) -> Self {
+        CycleObserver {
+            window: Window::Inflate,
+            offset: 0.0,
+            xa: T::c(ev.anchor - 1.0),
+            xc: T::c(ev.contact - 1.0),
+            front: ev.front,
+            ext: ev.extender,
+            rear: ev.rear,
+            tb: None,
+            tc: None,
+            te: None,
+            tf: None,
+            xmin: *y0,
+            xmax: *y0,
+        }
+    }
+}
+
+#[inline]
+fn locate<T: Real, const N: usize>(d: &Dense<T, N>, comp: usize, level: T, dir: i32, ext: usize, offset: f64) -> Option<(f64, T)> {
+    d.crossing(comp, level, dir).map(|th| (offset + (d.t0 + th * d.h).f64(), d.comp(ext, th)))
+}
+
+impl<T: Real, const N: usize> Observer<T, N> for CycleObserver<T, N> {
+    #[inline]
+    fn step(&mut self, d: &Dense<T, N>) {
+        let y1 = d.y1();
+        for i in 0..N {
+            self.xmin[i] = self.xmin[i].min(y1[i]);
+            self.xmax[i] = self.xmax[i].max(y1[i]);
+        }
+        match self.window {
+            Window::Inflate => {
+                if self.tb.is_none() {
+                    self.tb = locate(d, self.front, self.xa, 1, self.ext, self.offset);
+                }
+                if self.tc.is_none() {
+                    self.tc = locate(d, self.rear, self.xc, 1, self.ext, self.offset);
+                }
+            }
+            Window::Deflate => {
+                if self.te.is_none() {
+                    self.te = locate(d, self.front, self.xc, -1, self.ext, self.offset);
+                }
+                if self.tf.is_none() {
+                    self.tf = locate(d, self.rear, self.xa, -1, self.ext, self.offset);
+                }
+            }
+        }
+    }
+}
+
+struct Sampler<'a, T: Real, const N: usize> {
+    robot: &'a Robot<T, N>,
+    next: usize,
+    dt: f64,
+    /// Start of the cycle in absolute time (added to written times).
+    offset: f64,
+    /// Cycle-local start of the current piece.
+    piece_t0: f64,
+    out: Vec<Sample>,
+}
+
+impl<T: Real, const N: usize> Sampler<'_, T, N> {
+    /// Record a sample at cycle-local time t.
+    fn push(&mut self, t: f64, y: &[T; N]) {
+        let tt = T::c(t - self.piece_t0);
+        self.out.push(Sample {
+            t: t + self.offset,
+            u: self.robot.u_pa(tt),
+            v: y.iter().map(|x| x.f64() + 1.0).collect(),
+            p: self.robot.pressures_pa(y).to_vec(),
+            q: self.robot.flows(tt, y).to_vec(),
+        });
+    }
+}
+
+impl<T: Real, const N: usize> Observer<T, N> for Sampler<'_, T, N> {
+    fn step(&mut self, d: &Dense<T, N>) {
+        let (t0, t1) = (self.piece_t0 + d.t0.f64(), self.piece_t0 + d.t1().f64());
+        loop {
+            let ts = self.next as f64 * self.dt;
+            if ts > t1 + 1e-12 * self.dt {
+                break;
+            }
+            if ts >= t0 - 1e-12 * self.dt {
+                let y = d.at(T::c(ts - self.piece_t0));
+                self.push(ts, &y);
+            }
+            self.next += 1;
+        }
+    }
+}
+
+/// Tolerances no tighter than precision `T` can meet: rtol >= 32 u, atol >= 32 u * 1e-2
+/// (u = unit roundoff; for f32 rtol >= 1.9e-6). A tighter request would only shrink the step
+/// until it underflows.
+pub fn clamp_tolerances<T: Real>(m: Method) -> Method {
+    let rmin = 32.0 * T::UNIT_ROUNDOFF;
+    match m {
+        Method::Dopri5 { rtol, atol } => Method::Dopri5 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
+        Method::Rodas3 { rtol, atol } => Method::Rodas3 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
+        m => m,
+    }
+}
+
+/// What to record besides the outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Record {
+    /// Nothing.
+    None,
+    /// `samples` samples per cycle of the evaluated cycle.
+    SteadyCycle {
+        /// Samples per cycle.
+        samples: usize,
+    },
+    /// `samples` samples per cycle of every cycle from rest.
+    AllCycles {
+        /// Samples per cycle.
+        samples: usize,
+    },
+}
+
+fn finish<T: Real, const N: usize>(
+    p: &RobotParams,
+    ev: &EventSpec,
+    obs: &CycleObserver<T, N>,
+    cycles: u32,
+    stats: Stats,
+    status: Status,
+    mut message: String,
+    residual: f64,
+) -> Outcome {
+    let t = |e: Option<(f64, T)>| e.map(|(t, _)| t);
+    let x = |e: Option<(f64, T)>| e.map(|(_, x)| x.f64());
+    let v_fwd = match (obs.tb, obs.tc) {
+        (Some(b), Some(c)) if c.0 > b.0 => x(Some(c)).unwrap() - x(Some(b)).unwrap(),
+        _ => 0.0,
+    };
+    let v_rev = match (obs.te, obs.tf) {
+        (Some(e), Some(f)) if f.0 > e.0 => x(Some(e)).unwrap() - x(Some(f)).unwrap(),
+        _ => 0.0,
+    };
+    let [c1, c2, c3] = ev.weights;
+    let j_vol = c1 * v_fwd * v_fwd + c2 * v_rev * v_rev - c3 * (v_fwd - v_rev) * (v_fwd - v_rev);
+    let mut missing = vec![];
+    for (name, e) in [("t_B", obs.tb), ("t_C", obs.tc), ("t_E", obs.te), ("t_F", obs.tf)] {
+        if e.is_none() {
+            missing.push(name);
+        }
+    }
+    let mut status = status;
+    if !missing.is_empty() && status == Status::Ok {
+        status = Status::EventMissing;
+    }
+    if !missing.is_empty() {
+        let m = format!("events not found in the evaluated cycle: {}", missing.join(", "));
+        if message.is_empty() {
+            message = m;
+        } else {
+            message = format!("{message}; {m}");
+        }
+    }
+    let v_min: Vec<f64> = obs.xmin.iter().map(|x| x.f64() + 1.0).collect();
+    let v_max: Vec<f64> = obs.xmax.iter().map(|x| x.f64() + 1.0).collect();
+    let nonmonotone = (0..N).any(|i| nonmonotone_on(p, i, v_min[i], v_max[i]));
+    Outcome {
+        j_vol,
+        v_fwd,
+        v_rev,
+        t_b: t(obs.tb),
+        t_c: t(obs.tc),
+        t_e: t(obs.te),
+        t_f: t(obs.tf),
+        v_min,
+        v_max,
+        cycles,
+        status,
+        message,
+        nonmonotone,
+        stats,
+        cycle_residual: residual,
+    }
+}
+
+/// Whether accumulator i's dP/dV is <= 0 somewhere in [v_lo, v_hi] (checked at 257 points).
+pub fn nonmonotone_on(p: &RobotParams, i: usize, v_lo: f64, v_hi: f64) -> bool {
+    if !(v_lo.is_finite() && v_hi.is_finite()) {
+        return false;
+    }
+    (0..=256).any(|k| {
+        let v = v_lo + (v_hi - v_lo) * k as f64 / 256.0;
+        p.dpressure(i, v) <= 0.0
+    })
+}
+
+/// Evaluate one case in precision `T` with `N` segments.
+pub fn run_n<T: Real, const N: usize>(
+    p: &RobotParams,
+    ev: &EventSpec,
+    s: &SolverSettings,
+    record: Record,
+) -> (Outcome, Vec<Sample>) {
+    let robot = Robot::<T, N>::new(p);
+    let method = clamp_tolerances::<T>(s.method);
+    let s = &SolverSettings { method, ..*s };
+    let spans: Vec<Span> = p.input.spans();
+    // (cycle-local start, piece length, window, robot on the piece); integration runs in
+    // piece-local time [0, length].
+    let pieces: Vec<(f64, T, Window, Robot<T, N>)> =
+        spans.iter().map(|sp| (sp.t0, T::c(sp.t1 - sp.t0), sp.window, robot.on(sp))).collect();
+    let mut y = [T::zero(); N];
+    let mut stats = Stats::default();
+    let mut budget = Budget { steps_left: s.max_steps };
+    let period = p.input.period;
+    let max_cycles = s.cycles.unwrap_or(s.max_cycles).max(1);
+    let samples_per_cycle = match record {
+        Record::None => 0,
+        Record::SteadyCycle { samples } | Record::AllCycles { samples } => samples.max(2),
+    };
+    let mut all_samples = vec![];
+    // Steady-state tolerance, never tighter than the precision can show.
+    let floor = 64.0 * T::UNIT_ROUNDOFF;
+    let steady_tol = s.steady_tol.max(floor);
+    for cycle in 1..=max_cycles {
+        let y_start = y;
+        let mut obs = CycleObserver::new(ev, &y);
+        let mut sampler = Sampler { robot: &robot, next: 0, dt: period / (samples_per_cycle.max(1) as f64), offset: (cycle - 1) as f64 * period, piece_t0: 0.0, out: vec![] };
+        for (t0, len, w, sys) in &pieces {
+            obs.window = *w;
+            obs.offset = *t0;
+            let r = if let Record::AllCycles { .. } = record {
+                sampler.robot = sys;
+                sampler.piece_t0 = *t0;
+                let mut both = Both(&mut obs, &mut sampler);
+                integrate(&s.method, sys, T::zero(), *len, y, &mut both, &mut stats, &mut budget)
+            } else {
+                integrate(&s.method, sys, T::zero(), *len, y, &mut obs, &mut stats, &mut budget)
+            };
+            match r {
+                Ok(y1) => y = y1,
+                Err(f) => {
+                    let o = finish(p, ev, &obs, cycle, stats, f.into(), format!("integration failed in cycle {cycle} ({f:?})"), f64::NAN);
+                    let mut o = o;
+                    o.j_vol = f64::NAN;
+                    o.v_fwd = f64::NAN;
+                    o.v_rev = f64::NAN;
+                    all_samples.extend(sampler.out);
+                    return (o, all_samples);
+                }
+            }
+        }
+        all_samples.extend(sampler.out);
+        let residual = (0..N).map(|i| (y[i] - y_start[i]).abs().f64()).fold(0.0, f64::max);
+        let done_fixed = s.cycles.is_some() && cycle == max_cycles;
+        let converged = s.cycles.is_none() && cycle >= s.min_cycles && residual <= steady_tol;
+        let last_obs = obs;
+        let last_start = y_start;
+        if done_fixed || converged {
+            let o = finish(p, ev, &last_obs, cycle, stats, Status::Ok, String::new(), residual);
+            if let Record::SteadyCycle { .. } = record {
+                all_samples = sample_cycle::<T, N>(&robot, &pieces, &s.method, last_start, period, samples_per_cycle);
+            }
+            return (o, all_samples);
+        }
+        if cycle == max_cycles {
+            let msg = format!("cycle cap {max_cycles} reached; last cycle changed the state by {residual:.3e} > {steady_tol:.1e}");
+            let o = finish(p, ev, &last_obs, cycle, stats, Status::NoSteadyState, msg, residual);
+            if let Record::SteadyCycle { .. } = record {
+                all_samples = sample_cycle::<T, N>(&robot, &pieces, &s.method, last_start, period, samples_per_cycle);
+            }
+            return (o, all_samples);
+        }
+    }
+    unreachable!()
+}
+
+struct Both<'a, A, B>(&'a mut A, &'a mut B);
+impl<T: Real, const N: usize, A: Observer<T, N>, B: Observer<T, N>> Observer<T, N> for Both<'_, A, B> {
+    fn step(&mut self, d: &Dense<T, N>) {
+        self.0.step(d);
+        self.1.step(d);
+    }
+}
+
+fn sample_cycle<T: Real, const N: usize>(
+    robot: &Robot<T, N>,
+    pieces: &[(f64, T, Window, Robot<T, N>)],
+    method: &Method,
+    y0: [T; N],
+    period: f64,
+    samples: usize,
+) -> Vec<Sample> {
+    let mut y = y0;
+    let mut stats = Stats::default();
+    let mut budget = Budget { steps_left: u64::MAX };
+    let mut sampler = Sampler { robot, next: 0, dt: period / samples as f64, offset: 0.0, piece_t0: 0.0, out: vec![] };
+    for (t0, len, _, sys) in pieces {
+        sampler.robot = sys;
+        sampler.piece_t0 = *t0;
+        match integrate(method, sys, T::zero(), *len, y, &mut sampler, &mut stats, &mut budget) {
+            Ok(y1) => y = y1,
+            Err(_) => break,
+        }
+    }
+    let _ = NoObserver;
+    sampler.out
+}
+
+macro_rules! dispatch_n {
+    ($n:expr, $T:ty, $f:ident, $($arg:expr),*) => {
+        match $n {
+            1 => $f::<$T, 1>($($arg),*),
+            2 => $f::<$T, 2>($($arg),*),
+            3 => $f::<$T, 3>($($arg),*),
+            4 => $f::<$T, 4>($($arg),*),
+            5 => $f::<$T, 5>($($arg),*),
+            6 => $f::<$T, 6>($($arg),*),
+            7 => $f::<$T, 7>($($arg),*),
+            8 => $f::<$T, 8>($($arg),*),
+            _ => unreachable!("segment count is validated to 1..=8"),
+        }
+    };
+}
+
+/// Largest number of segments a scene may declare.
+pub const MAX_SEGMENTS: usize = 8;
+
+/// Floating-point precision of an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// IEEE binary64.
+    F64,
+    /// IEEE binary32.
+    F32,
+}
+
+impl Precision {
+    /// "f64" / "f32".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
+/// Evaluate one case (dispatching on segment count and precision).
+pub fn run_case(p: &RobotParams, ev: &EventSpec, s: &SolverSettings, precision: Precision) -> Outcome {
+    run_record(p, ev, s, precision, Record::None).0
+}
+
+/// Evaluate one case and record its trajectory.
+pub fn run_record(p: &RobotParams, ev: &EventSpec, s: &SolverSettings, precision: Precision, record: Record) -> (Outcome, Vec<Sample>) {
+    let n = p.n();
+    match precision {
+        Precision::F64 => dispatch_n!(n, f64, run_n, p, ev, s, record),
+        Precision::F32 => dispatch_n!(n, f32, run_n, p, ev, s, record),
+    }
+}
