@@ -58,6 +58,12 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "f64")]
         precision: Precision,
     },
+    /// List the GPU adapters wgpu finds, with f64 support and limits.
+    Devices {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Parse and validate a scene; print its case count and axes.
     Check {
         /// Scene file (default: the embedded sweeps/paper-valves.toml).
@@ -104,6 +110,22 @@ fn main() {
                     o.stats.rhs_evals,
                     o.stats.jac_evals
                 );
+            }
+            Cmd::Devices { json } => {
+                let a = softsweep::backend::gpu::list_adapters();
+                if json {
+                    println!("{}", serde_json::to_string_pretty(&a).unwrap_or_default());
+                } else if a.is_empty() {
+                    println!("no GPU adapter found (on Linux without a GPU: apt-get install mesa-vulkan-drivers libvulkan1)");
+                } else {
+                    for d in &a {
+                        println!(
+                            "{} [{} {}] f64: {} | max storage binding {} MiB, max buffer {} MiB, {} workgroups/dim, {} invocations/workgroup | driver {}",
+                            d.name, d.device_type, d.backend, if d.shader_f64 { "yes" } else { "no" },
+                            d.max_storage_binding >> 20, d.max_buffer >> 20, d.max_workgroups_per_dim, d.max_invocations_per_workgroup, d.driver
+                        );
+                    }
+                }
             }
             Cmd::Check { scene } => {
                 let s = app::load_scene(scene.as_deref())?;

@@ -418,8 +418,13 @@ pub fn run_n<T: Real, const N: usize>(
         Record::SteadyCycle { samples } | Record::AllCycles { samples } => samples.max(2),
     };
     let mut all_samples = vec![];
-    // Steady-state tolerance, never tighter than the precision can show.
-    let floor = 64.0 * T::UNIT_ROUNDOFF;
+    // Steady-state tolerance, never tighter than the precision and the solver can show: an
+    // adaptive method's cycle map jumps by ~1e-2 rtol when its step sequence changes, so the
+    // residual stalls there (measured on the default sweep); floor = max(64 u, rtol / 10).
+    let floor = match s.method {
+        Method::Dopri5 { rtol, .. } | Method::Rodas3 { rtol, .. } => (64.0 * T::UNIT_ROUNDOFF).max(0.1 * rtol),
+        Method::Rk4 { .. } => 64.0 * T::UNIT_ROUNDOFF,
+    };
     let steady_tol = s.steady_tol.max(floor);
     for cycle in 1..=max_cycles {
         let y_start = y;

@@ -2,6 +2,7 @@
 //! WGSL backend (issue 3) will sit beside it behind the same interface.
 
 pub mod cpu;
+pub mod gpu;
 
 /// Which backend to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

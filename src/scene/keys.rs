@@ -133,6 +133,17 @@ pub fn parse_key(key: &str, n: usize, orders: &[usize]) -> Result<Key, String> {
 }
 
 impl Key {
+    /// Whether two keys set the same model quantity (a valve's K by `k` or by `area`; an
+    /// accumulator's reference volume by `vref` or by `radius`/`length`).
+    pub fn overlaps(&self, other: &Key) -> bool {
+        use Key::*;
+        match (*self, *other) {
+            (ValveK(a) | ValveArea(a), ValveK(b) | ValveArea(b)) => a == b,
+            (Vref(a) | Radius(a) | Length(a), Vref(b) | Radius(b) | Length(b)) => a == b,
+            (a, b) => a == b,
+        }
+    }
+
     /// Canonical dotted name (1-based indices).
     pub fn canonical(&self) -> String {
         match *self {

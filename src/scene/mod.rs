@@ -546,24 +546,12 @@ impl Scene {
         let mut axes: Vec<Axis> = vec![];
         let sweep = sf.sweep.clone();
         if let Some(sw) = &sweep {
+            // Size first (without expanding any axis), so a huge sweep is refused at once.
+            let mut cases: u64 = 1;
             for (ai, a) in sw.axes.iter().enumerate() {
                 let p = format!("sweep.axes[{}]", ai + 1);
-                let key = parse_key(&a.key, n, &orders).map_err(|m| inv(&format!("{p}.key"), m))?;
-                if axes.iter().any(|x| x.key == key) {
-                    return Err(inv(&format!("{p}.key"), format!("`{}` is swept twice", a.key)));
-                }
-                let values = axis_values(a).map_err(|(k, m)| inv(&format!("{p}.{k}"), m))?;
-                for (vi, v) in values.iter().enumerate() {
-                    let mut t = base.clone();
-                    t.set(key, *v);
-                    t.validate().map_err(|(k, m)| inv(&format!("{p} value {} ({v}) -> {k}", vi + 1), m))?;
-                }
-                axes.push(Axis { name: a.key.clone(), key, values, log: a.log });
-            }
-            // Size check.
-            let mut cases: u64 = 1;
-            for a in &axes {
-                cases = cases.checked_mul(a.values.len() as u64).ok_or_else(|| inv("sweep.axes", "the number of cases overflows 64 bits".into()))?;
+                let len = axis_len(a).map_err(|(k, m)| inv(&format!("{p}.{k}"), m))?;
+                cases = cases.checked_mul(len).ok_or_else(|| inv("sweep.axes", "the number of cases overflows 64 bits".into()))?;
             }
             let fit = mem_available() / 2 / bytes_per_case(n);
             let limit = sw.max_cases.unwrap_or(fit).min(fit);
@@ -571,11 +559,28 @@ impl Scene {
                 return Err(inv(
                     "sweep.axes",
                     format!(
-                        "the sweep has {cases} cases, more than the {limit} that fit in memory here ({} bytes per case, half of the available memory{}); use fewer values or split it",
-                        bytes_per_case(n),
-                        if sw.max_cases.is_some() { ", or sweep.max_cases" } else { "" }
+                        "the sweep has {cases} cases, more than the {limit} {}; use fewer values or split it",
+                        if sw.max_cases.is_some_and(|m| m < fit) {
+                            "allowed by sweep.max_cases".to_string()
+                        } else {
+                            format!("that fit in memory here ({} bytes per case, half of the available memory)", bytes_per_case(n))
+                        }
                     ),
                 ));
+            }
+            for (ai, a) in sw.axes.iter().enumerate() {
+                let p = format!("sweep.axes[{}]", ai + 1);
+                let key = parse_key(&a.key, n, &orders).map_err(|m| inv(&format!("{p}.key"), m))?;
+                if let Some(x) = axes.iter().find(|x| x.key.overlaps(&key)) {
+                    return Err(inv(&format!("{p}.key"), format!("`{}` sets the same quantity as the axis `{}`", a.key, x.name)));
+                }
+                let values = axis_values(a).map_err(|(k, m)| inv(&format!("{p}.{k}"), m))?;
+                let mut t = base.clone();
+                for (vi, v) in values.iter().enumerate() {
+                    t.set(key, *v);
+                    t.validate().map_err(|(k, m)| inv(&format!("{p} value {} ({v}) -> {k}", vi + 1), m))?;
+                }
+                axes.push(Axis { name: a.key.clone(), key, values, log: a.log });
             }
         }
         let mut h = Sha256::new();
@@ -633,8 +638,8 @@ impl Scene {
             let v: f64 = v.trim().parse().map_err(|_| err(format!("expected a number after `=`, got `{}`", v.trim())))?;
             self.base.set(key, v);
             self.base.validate().map_err(|(k, m)| err(format!("{k}: {m}")))?;
-            // An override of a swept key pins it: drop that axis.
-            self.axes.retain(|a| a.key != key);
+            // An override of a swept quantity pins it: drop that axis.
+            self.axes.retain(|a| !a.key.overlaps(&key));
         }
         Ok(())
     }
@@ -652,6 +657,28 @@ fn snap(v: f64) -> f64 {
         return v;
     }
     format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// Number of values of an axis, without expanding it; on failure (field, message).
+pub fn axis_len(a: &AxisSpec) -> Result<u64, (String, String)> {
+    if let Some(v) = &a.values {
+        if v.is_empty() {
+            return Err(("values".into(), "the axis is empty; expected at least one value".into()));
+        }
+        return Ok(v.len() as u64);
+    }
+    match (a.start, a.stop, a.step, a.count) {
+        (Some(s), Some(e), Some(step), None) if step > 0.0 && step.is_finite() && e >= s && s.is_finite() && e.is_finite() => {
+            let n = ((e - s) / step * (1.0 + 1e-12) + 1e-9).floor();
+            if n >= 1e15 {
+                return Err(("step".into(), format!("the axis would have about {n:e} values")));
+            }
+            Ok(n as u64 + 1)
+        }
+        (_, _, None, Some(c)) if c >= 1 => Ok(c),
+        // Anything else is reported with its precise message by axis_values.
+        _ => axis_values(a).map(|v| v.len() as u64),
+    }
 }
 
 /// Expand an axis into its values; on failure (field, message).

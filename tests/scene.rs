@@ -1,0 +1,172 @@
+//! Bad input gives a clear error naming the file and the line/column or key path, and the CLI
+//! writes nothing.
+
+mod common;
+use softsweep::error::SceneError;
+use softsweep::scene::Scene;
+use std::process::Command;
+
+const GOOD: &str = r#"
+name = "small"
+[[accumulators]]
+unit = "100kPa"
+coefficients = [1.60, 5.92, -11.14, 7.18]
+[[accumulators]]
+unit = "100kPa"
+coefficients = [0.44, 6.64, -8.79, 4.28]
+[[accumulators]]
+unit = "100kPa"
+coefficients = [-0.28, 10.61, -12.39, 5.06]
+[[valves]]
+k = 1.64e-6
+[[valves]]
+area = 1.1e-5
+[[valves]]
+area = 1.5e-6
+[input]
+waveform = "square"
+unit = "kPa"
+amplitude = 83.0
+period = 2.0
+[solver]
+rtol = 1e-6
+[[sweep.axes]]
+key = "valves.area2"
+values = [1.0e-5, 1.2e-5]
+[[sweep.axes]]
+key = "valves.area3"
+start = 1e-6
+stop = 2e-6
+count = 2
+"#;
+
+fn parse(text: &str) -> Result<Scene, SceneError> {
+    Scene::from_str(text, "test.toml", "test")
+}
+
+#[test]
+fn the_good_scene_parses() {
+    let s = parse(GOOD).unwrap();
+    assert_eq!(s.case_count(), 4);
+    assert_eq!(s.values(1), vec![1.0e-5, 2e-6]);
+    assert_eq!(s.values(2), vec![1.2e-5, 1e-6]);
+}
+
+fn expect_parse(text: &str, line: usize, what: &str) {
+    match parse(text) {
+        Err(SceneError::Parse { file, line: l, message, .. }) => {
+            assert_eq!(file, "test.toml");
+            assert_eq!(l, line, "wrong line for {message}");
+            assert!(message.contains(what), "message `{message}` lacks `{what}`");
+        }
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+fn expect_invalid(text: &str, key: &str, what: &str) {
+    match parse(text) {
+        Err(SceneError::Invalid { file, key: k, message }) => {
+            assert_eq!(file, "test.toml");
+            assert!(k.contains(key), "key `{k}` is not `{key}` ({message})");
+            assert!(message.contains(what), "message `{message}` lacks `{what}`");
+        }
+        other => panic!("expected an invalid-value error for {key}, got {other:?}"),
+    }
+}
+
+#[test]
+fn malformed_toml_names_line_and_column() {
+    let t = GOOD.replace("[input]", "[input");
+    let line = GOOD.lines().position(|l| l == "[input]").unwrap() + 1;
+    expect_parse(&t, line, "");
+    let err = parse(&t).unwrap_err().to_string();
+    assert!(err.starts_with(&format!("test.toml:{line}:")), "{err}");
+}
+
+#[test]
+fn unknown_key_is_an_error_with_its_line() {
+    let t = GOOD.replace("period = 2.0", "period = 2.0\nfrequency = 0.5");
+    let line = t.lines().position(|l| l.starts_with("frequency")).unwrap() + 1;
+    expect_parse(&t, line, "unknown field `frequency`");
+}
+
+#[test]
+fn wrong_type_is_an_error_with_its_line() {
+    let t = GOOD.replace("amplitude = 83.0", "amplitude = \"high\"");
+    let line = t.lines().position(|l| l.starts_with("amplitude")).unwrap() + 1;
+    expect_parse(&t, line, "");
+}
+
+#[test]
+fn out_of_range_values_name_their_key() {
+    expect_invalid(&GOOD.replace("k = 1.64e-6", "k = -1.64e-6"), "valves[1].k", "expected a number >= 0");
+    expect_invalid(&GOOD.replace("coefficients = [1.60, 5.92, -11.14, 7.18]", "coefficients = [1.60]\nvref = -2e-5"), "accumulators[1].vref", "positive");
+    expect_invalid(&GOOD.replace("period = 2.0", "period = 0.0"), "input.period", "positive");
+    expect_invalid(&GOOD.replace("period = 2.0", "period = -1.0"), "input.period", "positive");
+    expect_invalid(&format!("{GOOD}\n[events]\ncontact = 1.3\nanchor = 1.2\n").replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[[sweep.axes]]\nkey = \"valves.area2\""), "events", "");
+    expect_invalid(&GOOD.replace("unit = \"kPa\"", "unit = \"kpa\""), "input.unit", "unknown pressure unit");
+    expect_invalid(&GOOD.replace("k = 1.64e-6", "k = 1.64e-6\narea = 1e-5"), "valves[1]", "not both");
+}
+
+#[test]
+fn anchor_at_or_below_contact_is_rejected() {
+    let base = GOOD.split("[solver]").collect::<Vec<_>>();
+    let t = format!("{}[events]\ncontact = 1.30\nanchor = 1.30\n[solver]{}", base[0], base[1]);
+    expect_invalid(&t, "events.anchor", "V_a > the contact volume");
+}
+
+#[test]
+fn empty_and_bad_axes_are_rejected() {
+    expect_invalid(&GOOD.replace("values = [1.0e-5, 1.2e-5]", "values = []"), "sweep.axes[1].values", "empty");
+    expect_invalid(&GOOD.replace("count = 2", "count = 0"), "sweep.axes[2].count", "empty");
+    expect_invalid(&GOOD.replace("key = \"valves.area2\"", "key = \"valves.area9\""), "sweep.axes[1].key", "out of range");
+    expect_invalid(&GOOD.replace("key = \"valves.area2\"", "key = \"valve.area2\""), "sweep.axes[1].key", "expected one of");
+    // A swept value that is itself invalid names the axis and the value.
+    expect_invalid(&GOOD.replace("values = [1.0e-5, 1.2e-5]", "values = [1.0e-5, -1.2e-5]"), "sweep.axes[1] value 2 (-0.000012) -> valves[2].area", ">= 0");
+    expect_invalid(&GOOD.replace("key = \"valves.area3\"", "key = \"valves.k2\""), "sweep.axes[2].key", "same quantity");
+}
+
+#[test]
+fn a_sweep_too_large_for_memory_is_refused() {
+    let t = GOOD.replace("values = [1.0e-5, 1.2e-5]", "start = 1e-6\nstop = 2e-5\ncount = 100000000").replace("count = 2", "count = 100000000");
+    expect_invalid(&t, "sweep.axes", "fit in memory");
+    let t = GOOD.replace("count = 2", "count = 2\n[sweep]\n").replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[[sweep.axes]]\nkey = \"valves.area2\"");
+    let _ = t;
+    let t = format!("{}\n", GOOD.replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[sweep]\nmax_cases = 3\n[[sweep.axes]]\nkey = \"valves.area2\""));
+    expect_invalid(&t, "sweep.axes", "4 cases, more than the 3 allowed by sweep.max_cases");
+}
+
+#[test]
+fn cli_errors_write_nothing_and_exit_nonzero() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("malformed", GOOD.replace("[input]", "[input"), ":"),
+        ("unknown", GOOD.replace("period = 2.0", "period = 2.0\nperiodd = 1"), "unknown field"),
+        ("negk", GOOD.replace("k = 1.64e-6", "k = -1e-6"), "valves[1].k"),
+        ("period", GOOD.replace("period = 2.0", "period = 0"), "input.period"),
+        ("empty", GOOD.replace("values = [1.0e-5, 1.2e-5]", "values = []"), "sweep.axes[1].values"),
+    ];
+    for (name, text, what) in cases {
+        let scene = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let out = dir.path().join(format!("out-{name}"));
+        let r = Command::new(common::bin()).args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(scene.to_str().unwrap()), "{name}: the error must name the file: {err}");
+        assert!(err.contains(what), "{name}: `{err}` lacks `{what}`");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(!out.exists(), "{name}: an output folder was created");
+    }
+    // A bad --set names the key.
+    let scene = dir.path().join("good.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = dir.path().join("out-set");
+    let r = Command::new(common::bin())
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--set", "valves.k2=-1"])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("valves[2].k"));
+    assert!(!out.exists());
+}
