@@ -102,6 +102,7 @@ pub fn fixed_step<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>
 /// Adaptive integration from t0 to t1 with an embedded pair (error weights `tab.e`), PI step
 /// control and the tableau's dense output (or cubic Hermite when it has none).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
     tab: &ExplicitTableau,
     sys: &S,

@@ -318,6 +318,7 @@ pub struct Controller<T: Real> {
     facmax: T,
     errold: T,
     last_rejected: bool,
+    cbrt: bool,
 }
 
 impl<T: Real> Controller<T> {
@@ -333,14 +334,17 @@ impl<T: Real> Controller<T> {
             facmax: T::c(10.0),
             errold: T::c(1e-4),
             last_rejected: false,
+            cbrt: est_order == 2 && beta == 0.0,
         }
     }
     /// Given the error norm of a step of size h, decide acceptance and propose the next h.
     pub fn decide(&mut self, h: T, err: T) -> (bool, T) {
         let err = if err.is_finite() { err } else { T::c(1e10) };
-        let fac11 = err.max(T::c(1e-16)).powf(self.expo);
+        let e = err.max(T::c(1e-16));
+        // err^(1/3) for a 2nd-order estimate (RODAS3) without the cost of powf.
+        let fac11 = if self.cbrt { e.cbrt() } else { e.powf(self.expo) };
         if err <= T::one() {
-            let fac = fac11 / self.errold.powf(self.beta);
+            let fac = if self.beta == T::zero() { fac11 } else { fac11 / self.errold.powf(self.beta) };
             let fac = (self.safe / fac).min(self.facmax).max(self.facmin);
             let mut hnew = h * fac;
             if self.last_rejected {

@@ -11,6 +11,7 @@ const MAX_STAGES: usize = 6;
 
 /// Integrate from t0 to t1 (see [`RosenbrockTableau`] for the step formulas).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
     tab: &RosenbrockTableau,
     sys: &S,
