@@ -299,6 +299,7 @@ pub fn clamp_tolerances<T: Real>(m: Method) -> Method {
     match m {
         Method::Dopri5 { rtol, atol } => Method::Dopri5 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
         Method::Rodas3 { rtol, atol } => Method::Rodas3 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
+        Method::Rodas4 { rtol, atol } => Method::Rodas4 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
         m => m,
     }
 }
@@ -421,11 +422,10 @@ pub fn run_n<T: Real, const N: usize>(
     // Steady-state tolerance, never tighter than the precision and the solver can show: an
     // adaptive method's cycle map jumps by ~1e-2 rtol when its step sequence changes, so the
     // residual stalls there (measured on the default sweep); floor = max(64 u, rtol / 10).
-    let floor = match s.method {
-        Method::Dopri5 { rtol, .. } | Method::Rodas3 { rtol, .. } => (64.0 * T::UNIT_ROUNDOFF).max(0.1 * rtol),
-        Method::Rk4 { .. } => 64.0 * T::UNIT_ROUNDOFF,
-    };
+    let floor = (64.0 * T::UNIT_ROUNDOFF).max(0.1 * s.method.rtol().unwrap_or(0.0));
     let steady_tol = s.steady_tol.max(floor);
+    let stall_tol = steady_tol.max(10.0 * s.method.rtol().unwrap_or(0.0));
+    let mut history: Vec<f64> = Vec::new();
     for cycle in 1..=max_cycles {
         let y_start = y;
         let mut obs = CycleObserver::new(ev, &y);
@@ -458,10 +458,25 @@ pub fn run_n<T: Real, const N: usize>(
         let residual = (0..N).map(|i| (y[i] - y_start[i]).abs().f64()).fold(0.0, f64::max);
         let done_fixed = s.cycles.is_some() && cycle == max_cycles;
         let converged = s.cycles.is_none() && cycle >= s.min_cycles && residual <= steady_tol;
+        // Stall at the solver's resolution: an adaptive method's cycle map jumps by about its
+        // global error when the step sequence changes, so the residual can stop contracting
+        // above steady_tol (seen with rodas4 at rtol 3e-8: 1e-7, while tighter runs of the same
+        // case converge in 2 cycles to the same J within 1e-7). Accept when the residual is
+        // below stall_tol and has not halved over the last 3 cycles.
+        history.push(residual);
+        let stalled = s.cycles.is_none()
+            && history.len() >= 4
+            && residual <= stall_tol
+            && residual > 0.5 * history[history.len() - 4];
         let last_obs = obs;
         let last_start = y_start;
-        if done_fixed || converged {
-            let o = finish(p, ev, &last_obs, cycle, stats, Status::Ok, String::new(), residual);
+        if done_fixed || converged || stalled {
+            let msg = if stalled && !converged {
+                format!("steady at the solver's resolution: residual {residual:.2e} stopped contracting (steady_tol {steady_tol:.1e})")
+            } else {
+                String::new()
+            };
+            let o = finish(p, ev, &last_obs, cycle, stats, Status::Ok, msg, residual);
             if let Record::SteadyCycle { .. } = record {
                 all_samples = sample_cycle::<T, N>(&robot, &pieces, &s.method, last_start, period, samples_per_cycle);
             }

@@ -165,6 +165,7 @@ fn fixed_from(method: &str, sys: &Robot<f64, 3>, t0: f64, t1: f64, y0: [f64; 3],
     match method {
         "rk4" => explicit::fixed_step(&tableau::RK4, sys, t0, t1, y0, h, &mut o, &mut st, &mut b).unwrap(),
         "dopri5" => explicit::fixed_step(&tableau::DOPRI5, sys, t0, t1, y0, h, &mut o, &mut st, &mut b).unwrap(),
+        "rodas4" => rosenbrock::fixed_step(&tableau::RODAS4, sys, t0, t1, y0, h, &mut o, &mut st).unwrap(),
         _ => rosenbrock::fixed_step(&tableau::RODAS3, sys, t0, t1, y0, h, &mut o, &mut st).unwrap(),
     }
 }
@@ -184,10 +185,11 @@ fn fixed(method: &str, sys: &Robot<f64, 3>, h: f64) -> [f64; 3] {
 fn every_method_shows_its_convergence_order_on_the_regularised_model() {
     let sys = smooth_robot();
     let r = refs(&sys);
-    for (method, theory, hs) in <[(&str, f64, Vec<f64>); 3]>::from([
+    for (method, theory, hs) in <[(&str, f64, Vec<f64>); 4]>::from([
         ("rk4", 4.0, vec![1e-3, 5e-4, 2.5e-4, 1.25e-4]),
         ("dopri5", 5.0, vec![1e-2, 5e-3, 2.5e-3, 1.25e-3]),
         ("rodas3", 3.0, vec![1e-3, 5e-4, 2.5e-4, 1.25e-4]),
+        ("rodas4", 4.0, vec![2e-3, 1e-3, 5e-4, 2.5e-4]),
     ]) {
         let errors: Vec<f64> = hs.iter().map(|&h| traj_err(method, &sys, h, &r)).collect();
         let orders = order_of(&errors);

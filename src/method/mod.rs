@@ -37,8 +37,15 @@ pub enum Method {
         /// Absolute tolerance (on V - 1).
         atol: f64,
     },
-    /// RODAS3, L-stable Rosenbrock, adaptive, tridiagonal Jacobian, Hermite dense output.
+    /// RODAS3, L-stable Rosenbrock of order 3, adaptive, tridiagonal Jacobian, Hermite dense output.
     Rodas3 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance (on V - 1).
+        atol: f64,
+    },
+    /// RODAS4, L-stable Rosenbrock of order 4 (6 stages), otherwise as RODAS3.
+    Rodas4 {
         /// Relative tolerance.
         rtol: f64,
         /// Absolute tolerance (on V - 1).
@@ -53,6 +60,14 @@ impl Method {
             Method::Rk4 { .. } => "rk4",
             Method::Dopri5 { .. } => "dopri5",
             Method::Rodas3 { .. } => "rodas3",
+            Method::Rodas4 { .. } => "rodas4",
+        }
+    }
+    /// Relative tolerance of an adaptive method (None for fixed-step RK4).
+    pub fn rtol(&self) -> Option<f64> {
+        match *self {
+            Method::Rk4 { .. } => None,
+            Method::Dopri5 { rtol, .. } | Method::Rodas3 { rtol, .. } | Method::Rodas4 { rtol, .. } => Some(rtol),
         }
     }
 }
@@ -237,6 +252,9 @@ pub fn integrate<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>
         Method::Rodas3 { rtol, atol } => {
             rosenbrock::adaptive(&tableau::RODAS3, sys, t0, t1, y0, T::c(rtol), T::c(atol), obs, stats, budget)
         }
+        Method::Rodas4 { rtol, atol } => {
+            rosenbrock::adaptive(&tableau::RODAS4, sys, t0, t1, y0, T::c(rtol), T::c(atol), obs, stats, budget)
+        }
     }
 }
 
@@ -318,7 +336,8 @@ pub struct Controller<T: Real> {
     facmax: T,
     errold: T,
     last_rejected: bool,
-    cbrt: bool,
+    /// err^(1/root) computed without powf for root 3 and 4 (0: use powf).
+    root: u8,
 }
 
 impl<T: Real> Controller<T> {
@@ -334,15 +353,18 @@ impl<T: Real> Controller<T> {
             facmax: T::c(10.0),
             errold: T::c(1e-4),
             last_rejected: false,
-            cbrt: est_order == 2 && beta == 0.0,
+            root: if beta == 0.0 && (est_order == 2 || est_order == 3) { est_order as u8 + 1 } else { 0 },
         }
     }
     /// Given the error norm of a step of size h, decide acceptance and propose the next h.
     pub fn decide(&mut self, h: T, err: T) -> (bool, T) {
         let err = if err.is_finite() { err } else { T::c(1e10) };
         let e = err.max(T::c(1e-16));
-        // err^(1/3) for a 2nd-order estimate (RODAS3) without the cost of powf.
-        let fac11 = if self.cbrt { e.cbrt() } else { e.powf(self.expo) };
+        let fac11 = match self.root {
+            3 => e.cbrt(),
+            4 => e.sqrt().sqrt(),
+            _ => e.powf(self.expo),
+        };
         if err <= T::one() {
             let fac = if self.beta == T::zero() { fac11 } else { fac11 / self.errold.powf(self.beta) };
             let fac = (self.safe / fac).min(self.facmax).max(self.facmin);

@@ -128,6 +128,37 @@ pub const RODAS3: RosenbrockTableau = RosenbrockTableau {
     new_f: &[true, false, true, true],
 };
 
+/// RODAS4: 6 stages, order 4, embedded order 3, stiffly accurate and L-stable (Hairer &
+/// Wanner, Solving ODEs II, sec. VI.4; coefficients in the KPP form).
+pub const RODAS4: RosenbrockTableau = RosenbrockTableau {
+    name: "rodas4",
+    stages: 6,
+    order: 4,
+    est_order: 3,
+    gamma: 0.25,
+    a: &[
+        &[],
+        &[1.544],
+        &[0.9466785280815826, 0.2557011698983284],
+        &[3.314825187068521, 2.896124015972201, 0.9986419139977817],
+        &[1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950],
+        &[1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0],
+    ],
+    c: &[
+        &[],
+        &[-5.6688],
+        &[-2.430093356833875, -0.2063599157091915],
+        &[-0.1073529058151375, -9.594562251023355, -20.47028614809616],
+        &[7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160],
+        &[8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
+    ],
+    m: &[1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0],
+    e: &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+    alpha: &[0.0, 0.386, 0.210, 0.630, 1.0, 1.0],
+    gamma_i: &[0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0],
+    new_f: &[true, true, true, true, true, true],
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,8 +192,14 @@ mod tests {
     }
 
     #[test]
-    fn rosenbrock_tableau_is_stiffly_accurate() {
-        let t = RODAS3;
+    fn rosenbrock_tableaus_are_stiffly_accurate() {
+        for t in [RODAS3, RODAS4] {
+            check_stiffly_accurate(&t);
+        }
+    }
+
+    fn check_stiffly_accurate(t: &RosenbrockTableau) {
+        let t = *t;
         // Stiffly accurate: y_{n+1} = Y_s + K_s, i.e. M = A_s + e_s.
         let last = t.a[t.stages - 1];
         for j in 0..t.stages - 1 {

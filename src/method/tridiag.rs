@@ -23,7 +23,8 @@ pub struct Tridiag<T: Real, const N: usize> {
 #[derive(Debug, Clone, Copy)]
 pub struct TridiagLu<T: Real, const N: usize> {
     m: [T; N],
-    w: [T; N],
+    /// Reciprocal pivots (the solve multiplies; each stage of a step solves once).
+    inv_w: [T; N],
     sup: [T; N],
 }
 
@@ -63,12 +64,17 @@ impl<T: Real, const N: usize> Tridiag<T, N> {
         }
         for i in 1..N {
             m[i] = -self.sub[i] / w[i - 1];
+            // (one division per pivot in the factorisation; the solves multiply)
             w[i] = (shift - self.diag[i]) - m[i] * sup[i - 1];
             if !(w[i].abs() > tiny) || !w[i].is_finite() {
                 return None;
             }
         }
-        Some(TridiagLu { m, w, sup })
+        let mut inv_w = [T::zero(); N];
+        for i in 0..N {
+            inv_w[i] = T::one() / w[i];
+        }
+        Some(TridiagLu { m, inv_w, sup })
     }
 }
 
@@ -81,9 +87,9 @@ impl<T: Real, const N: usize> TridiagLu<T, N> {
             z[i] = z[i] - self.m[i] * z[i - 1];
         }
         let mut x = [T::zero(); N];
-        x[N - 1] = z[N - 1] / self.w[N - 1];
+        x[N - 1] = z[N - 1] * self.inv_w[N - 1];
         for i in (0..N - 1).rev() {
-            x[i] = (z[i] - self.sup[i] * x[i + 1]) / self.w[i];
+            x[i] = (z[i] - self.sup[i] * x[i + 1]) * self.inv_w[i];
         }
         x
     }

@@ -284,13 +284,13 @@ impl Params {
                     return bad("solver.dt", format!("expected a step <= the period {}, got {}", self.period, self.dt));
                 }
             }
-            "dopri5" | "rodas3" => {
+            "dopri5" | "rodas3" | "rodas4" => {
                 if !(self.rtol > 0.0 && self.rtol < 1.0) {
                     return bad("solver.rtol", format!("expected a number in (0, 1), got {}", self.rtol));
                 }
                 pos("solver.atol", self.atol)?;
             }
-            m => return bad("solver.method", format!("expected rk4, dopri5 or rodas3, got `{m}`")),
+            m => return bad("solver.method", format!("expected rk4, dopri5, rodas3 or rodas4, got `{m}`")),
         }
         if let Some(c) = self.cycles {
             if c == 0 {
@@ -348,6 +348,7 @@ impl Params {
         let method = match self.method.as_str() {
             "rk4" => Method::Rk4 { dt: self.dt },
             "dopri5" => Method::Dopri5 { rtol: self.rtol, atol: self.atol },
+            "rodas4" => Method::Rodas4 { rtol: self.rtol, atol: self.atol },
             _ => Method::Rodas3 { rtol: self.rtol, atol: self.atol },
         };
         let solver = SolverSettings {
@@ -526,7 +527,7 @@ impl Scene {
             anchor: sf.events.anchor,
             roles,
             weights: [sf.objective.c1, sf.objective.c2, sf.objective.c3],
-            method: s.method.clone().unwrap_or_else(|| "rodas3".into()),
+            method: s.method.clone().unwrap_or_else(|| "rodas4".into()),
             rtol,
             atol: s.atol.unwrap_or(rtol * 1e-2),
             dt: s.dt.unwrap_or(1e-4),
@@ -646,7 +647,7 @@ impl Scene {
 }
 
 /// Default relative tolerance (see docs/PERFORMANCE.md for the measurement behind it).
-pub const DEFAULT_RTOL: f64 = 1e-7;
+pub const DEFAULT_RTOL: f64 = 3e-8;
 /// Default steady-state tolerance on V.
 pub const DEFAULT_STEADY_TOL: f64 = 1e-8;
 

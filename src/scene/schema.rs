@@ -180,7 +180,7 @@ impl Default for ObjectiveSpec {
 #[derive(Debug, Clone, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
-    /// rk4, dopri5 or rodas3 (default rodas3).
+    /// rk4, dopri5, rodas3 or rodas4 (default rodas4).
     pub method: Option<String>,
     /// Relative tolerance of the adaptive methods.
     pub rtol: Option<f64>,
