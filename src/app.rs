@@ -34,6 +34,8 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// `key=value` overrides.
     pub sets: Vec<String>,
+    /// Integration method override.
+    pub method: Option<String>,
     /// No progress output.
     pub quiet: bool,
 }
@@ -50,6 +52,9 @@ pub struct RunReport {
 /// `softsweep run`: evaluate every case, write results.csv and summary.json.
 pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Error> {
     let mut scene = load_scene(scene_path)?;
+    if let Some(m) = &opt.method {
+        scene.set_method(m)?;
+    }
     scene.apply_overrides(&opt.sets)?;
     let backend = match opt.backend {
         BackendChoice::Cpu => "cpu",
@@ -122,6 +127,8 @@ pub struct SimulateOptions {
     pub all_cycles: bool,
     /// Precision.
     pub precision: Precision,
+    /// Integration method override.
+    pub method: Option<String>,
 }
 
 /// `softsweep simulate`: one case's trajectory (time, input, V_i, P_i, q_i) to trajectory.csv.
@@ -137,6 +144,9 @@ pub fn simulate(scene_path: Option<&Path>, opt: &SimulateOptions) -> Result<(Pat
         None => scene.base.clone(),
     };
     scene.base = params.clone();
+    if let Some(m) = &opt.method {
+        scene.set_method(m)?;
+    }
     scene.apply_overrides(&opt.sets)?;
     params = scene.base.clone();
     let case = params.resolve();

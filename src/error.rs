@@ -43,8 +43,8 @@ pub enum Error {
     /// Scene problem.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// A `--set key=value` override is malformed.
-    #[error("--set {arg}: {message}")]
+    /// A command-line override (`--set key=value`, `--method`, `--case`) is malformed.
+    #[error("{arg}: {message}")]
     Override {
         /// The argument as given.
         arg: String,

@@ -31,6 +31,9 @@ enum Cmd {
         /// Override a scalar of the scene: key=value (repeatable; pins a swept key).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
+        #[arg(long)]
+        method: Option<String>,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
@@ -57,6 +60,9 @@ enum Cmd {
         /// Precision.
         #[arg(long, value_enum, default_value = "f64")]
         precision: Precision,
+        /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
+        #[arg(long)]
+        method: Option<String>,
     },
     /// List the GPU adapters wgpu finds, with f64 support and limits.
     Devices {
@@ -75,8 +81,8 @@ fn main() {
     let cli = Cli::parse();
     let r: Result<(), softsweep::error::Error> = (|| {
         match cli.cmd {
-            Cmd::Run { scene, backend, precision, out, sets, quiet } => {
-                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, quiet })?;
+            Cmd::Run { scene, backend, precision, out, sets, method, quiet } => {
+                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, method, quiet })?;
                 let s = &rep.summary;
                 println!(
                     "softsweep: {} cases in {:.3} s ({:.0} cases/s, {} {}) -> {}",
@@ -90,9 +96,9 @@ fn main() {
                 println!("status: {}", s["status_counts"]);
                 println!("best: {}", s["best"]);
             }
-            Cmd::Simulate { scene, sets, case, out, samples, all_cycles, precision } => {
+            Cmd::Simulate { scene, sets, case, out, samples, all_cycles, precision, method } => {
                 let (path, o) =
-                    app::simulate(scene.as_deref(), &app::SimulateOptions { sets, case, out, samples, all_cycles, precision })?;
+                    app::simulate(scene.as_deref(), &app::SimulateOptions { sets, case, out, samples, all_cycles, precision, method })?;
                 println!(
                     "softsweep: {} -> j_vol {:.6} v_fwd {:.6} v_rev {:.6} t_b {:?} t_c {:?} t_e {:?} t_f {:?} cycles {} status {} steps {} rejected {} rhs {} jac {}",
                     path.display(),

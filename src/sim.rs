@@ -43,6 +43,8 @@ pub struct SolverSettings {
     pub max_cycles: u32,
     /// Step budget of the whole case (accepted + rejected).
     pub max_steps: u64,
+    /// Accelerate the convergence to the cyclic steady state (Anderson(1) on the cycle map).
+    pub accelerate: bool,
 }
 
 /// Per-case status. Order of precedence: failures first, then `no_steady_state`, then
@@ -426,6 +428,8 @@ pub fn run_n<T: Real, const N: usize>(
     let steady_tol = s.steady_tol.max(floor);
     let stall_tol = steady_tol.max(10.0 * s.method.rtol().unwrap_or(0.0));
     let mut history: Vec<f64> = Vec::new();
+    let accelerate = s.cycles.is_none() && !matches!(record, Record::AllCycles { .. }) && s.accelerate;
+    let mut prev_pair: Option<([T; N], [T; N])> = None;
     for cycle in 1..=max_cycles {
         let y_start = y;
         let mut obs = CycleObserver::new(ev, &y);
@@ -490,8 +494,49 @@ pub fn run_n<T: Real, const N: usize>(
             }
             return (o, all_samples);
         }
+        // Anderson(1) acceleration of the cycle map x -> Phi(x) (only in steady-state mode and
+        // when not recording every cycle): start the next cycle from
+        // Phi(x_k) - g (Phi(x_k) - Phi(x_{k-1})), g = <r_k, r_k - r_{k-1}> / |r_k - r_{k-1}|^2,
+        // r = Phi(x) - x. It only moves the start of the next cycle: the steady state is still
+        // declared by the residual of an integrated cycle. Safeguard: |g| <= 4, else plain Phi.
+        if accelerate {
+            let next = anderson_step(&y_start, &y, &prev_pair);
+            prev_pair = Some((y_start, y));
+            y = next;
+        }
     }
     unreachable!()
+}
+
+fn anderson_step<T: Real, const N: usize>(x: &[T; N], fx: &[T; N], prev: &Option<([T; N], [T; N])>) -> [T; N] {
+    let Some((xp, fxp)) = prev else { return *fx };
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..N {
+        let r = (fx[i] - x[i]).f64();
+        let dr = r - (fxp[i] - xp[i]).f64();
+        num += r * dr;
+        den += dr * dr;
+    }
+    if !(den > 0.0) {
+        return *fx;
+    }
+    let g = num / den;
+    if !g.is_finite() || g.abs() > 4.0 {
+        return *fx;
+    }
+    let mut out = *fx;
+    for i in 0..N {
+        out[i] = T::c(fx[i].f64() - g * (fx[i].f64() - fxp[i].f64()));
+    }
+    if all_finite_arr(&out) {
+        out
+    } else {
+        *fx
+    }
+}
+
+fn all_finite_arr<T: Real, const N: usize>(y: &[T; N]) -> bool {
+    y.iter().all(|v| v.is_finite())
 }
 
 struct Both<'a, A, B>(&'a mut A, &'a mut B);

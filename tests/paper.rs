@@ -47,6 +47,7 @@ fn default_sweep_optimum_lies_near_table_iv() {
             precision: Precision::F64,
             out: Some(dir.path().to_path_buf()),
             sets: vec![],
+            method: None,
             quiet: true,
         },
     )
@@ -66,4 +67,25 @@ fn default_sweep_optimum_lies_near_table_iv() {
     let counts = s["status_counts"].as_object().unwrap();
     let total: u64 = counts.values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(total, 13924);
+}
+
+#[test]
+fn anderson_acceleration_cuts_cycles_without_changing_the_answer() {
+    // Small valves 2 and 3 (A = 5e-7 m^2): Act 2 and 3 ratchet up over many cycles.
+    let mut p = paper();
+    let kk = 0.62 * 5e-7 * (2.0f64 / 997.45).sqrt();
+    p.k[1] = kk;
+    p.k[2] = kk;
+    let mut s = solver(rodas(1e-8));
+    s.steady_tol = 1e-9;
+    let on = run_case(&p, &events(3), &s, Precision::F64);
+    s.accelerate = false;
+    let off = run_case(&p, &events(3), &s, Precision::F64);
+    assert_eq!(on.status, off.status);
+    assert!(off.cycles > 20, "the plain iteration is slow here ({} cycles)", off.cycles);
+    assert!(on.cycles * 3 < off.cycles, "accelerated {} vs plain {} cycles", on.cycles, off.cycles);
+    for (a, b) in [(on.v_max[1], off.v_max[1]), (on.v_max[2], off.v_max[2]), (on.v_min[2], off.v_min[2])] {
+        assert!((a - b).abs() < 1e-7, "{a} vs {b}");
+    }
+    assert!((on.j_vol - off.j_vol).abs() < 1e-7);
 }

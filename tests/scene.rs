@@ -170,3 +170,37 @@ fn cli_errors_write_nothing_and_exit_nonzero() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("valves[2].k"));
     assert!(!out.exists());
 }
+
+mod axes {
+    use proptest::prelude::*;
+    use softsweep::scene::schema::AxisSpec;
+    use softsweep::scene::{axis_len, axis_values};
+
+    fn spec(start: f64, stop: f64, step: Option<f64>, count: Option<u64>, log: bool) -> AxisSpec {
+        AxisSpec { key: "input.period".into(), values: None, start: Some(start), stop: Some(stop), step, count, log }
+    }
+
+    proptest! {
+        #[test]
+        fn step_ranges_stay_inside_and_match_their_length(start in -1e3f64..1e3, span in 0.0f64..1e3, n in 1u64..500) {
+            let step = (span / n as f64).max(1e-9);
+            let a = spec(start, start + span, Some(step), None, false);
+            let v = axis_values(&a).unwrap();
+            prop_assert_eq!(v.len() as u64, axis_len(&a).unwrap());
+            prop_assert!(v.windows(2).all(|w| w[1] > w[0]));
+            prop_assert!(v[0] == start || (v[0] - start).abs() <= 1e-11 * start.abs());
+            prop_assert!(*v.last().unwrap() <= start + span + 1e-9 * (1.0 + span.abs() + start.abs()));
+        }
+
+        #[test]
+        fn count_ranges_hit_both_ends(start in 1e-9f64..1e3, factor in 1.0f64..1e6, n in 2u64..300, log in any::<bool>()) {
+            let stop = start * factor;
+            let a = spec(start, stop, None, Some(n), log);
+            let v = axis_values(&a).unwrap();
+            prop_assert_eq!(v.len() as u64, n);
+            prop_assert_eq!(*v.last().unwrap(), stop);
+            prop_assert!((v[0] - start).abs() <= 1e-11 * start);
+            prop_assert!(v.windows(2).all(|w| w[1] >= w[0]));
+        }
+    }
+}

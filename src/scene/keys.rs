@@ -5,7 +5,7 @@
 //! `valves.<i>.k|area|cd` (also `valves.k<i>`, `valves.area<i>`, `valves.cd<i>`),
 //! `accumulators.<i>.vref|radius|length|scale|c<n>` (also `accumulators.scale<i>` etc.),
 //! `laminar.pressure`, `input.low|amplitude|period|duty|rise`, `events.contact|anchor`,
-//! `objective.c1|c2|c3`, `solver.rtol|atol|dt|steady_tol`.
+//! `objective.c1|c2|c3`, `solver.rtol|atol|dt|steady_tol|cycles|max_cycles`.
 
 /// A scalar of the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -56,12 +56,16 @@ pub enum Key {
     Dt,
     /// solver.steady_tol
     SteadyTol,
+    /// solver.cycles (a whole number; 0 means: run to the steady state)
+    Cycles,
+    /// solver.max_cycles
+    MaxCycles,
 }
 
 /// Help text listing the key forms.
 pub const KEY_FORMS: &str = "fluid.density, fluid.discharge_coefficient, valves.<i>.k|area|cd (or valves.k<i>, valves.area<i>), \
 accumulators.<i>.vref|radius|length|scale|c<n> (or accumulators.scale<i>), laminar.pressure, \
-input.low|amplitude|period|duty|rise, events.contact|anchor, objective.c1|c2|c3, solver.rtol|atol|dt|steady_tol";
+input.low|amplitude|period|duty|rise, events.contact|anchor, objective.c1|c2|c3, solver.rtol|atol|dt|steady_tol|cycles|max_cycles";
 
 fn split_index(s: &str) -> Option<(&str, usize)> {
     let pos = s.find(|c: char| c.is_ascii_digit())?;
@@ -127,6 +131,8 @@ pub fn parse_key(key: &str, n: usize, orders: &[usize]) -> Result<Key, String> {
         ("solver", None, "atol") => Key::Atol,
         ("solver", None, "dt") => Key::Dt,
         ("solver", None, "steady_tol") => Key::SteadyTol,
+        ("solver", None, "cycles") => Key::Cycles,
+        ("solver", None, "max_cycles") => Key::MaxCycles,
         _ => return Err(unknown()),
     };
     Ok(k)
@@ -170,6 +176,8 @@ impl Key {
             Key::Atol => "solver.atol".into(),
             Key::Dt => "solver.dt".into(),
             Key::SteadyTol => "solver.steady_tol".into(),
+            Key::Cycles => "solver.cycles".into(),
+            Key::MaxCycles => "solver.max_cycles".into(),
         }
     }
 }

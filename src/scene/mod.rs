@@ -118,6 +118,20 @@ pub struct Params {
     pub max_cycles: u32,
     /// Step budget.
     pub max_steps: u64,
+    /// Anderson acceleration of the cyclic steady state.
+    pub accelerate: bool,
+    /// `solver.cycles` as last set (checked to be a whole number).
+    pub cycles_raw: f64,
+    /// `solver.max_cycles` as last set.
+    pub max_cycles_raw: f64,
+}
+
+fn whole(v: f64) -> u32 {
+    if v.is_finite() && v >= 0.0 && v <= u32::MAX as f64 {
+        v as u32
+    } else {
+        0
+    }
 }
 
 /// A fully resolved case: model parameters, events and solver.
@@ -185,6 +199,14 @@ impl Params {
             Key::Atol => self.atol = v,
             Key::Dt => self.dt = v,
             Key::SteadyTol => self.steady_tol = v,
+            Key::Cycles => {
+                self.cycles = if v == 0.0 { None } else { Some(whole(v)) };
+                self.cycles_raw = v;
+            }
+            Key::MaxCycles => {
+                self.max_cycles = whole(v);
+                self.max_cycles_raw = v;
+            }
         }
     }
 
@@ -292,6 +314,11 @@ impl Params {
             }
             m => return bad("solver.method", format!("expected rk4, dopri5, rodas3 or rodas4, got `{m}`")),
         }
+        for (k, v) in [("solver.cycles", self.cycles_raw), ("solver.max_cycles", self.max_cycles_raw)] {
+            if !(v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 1e9) {
+                return bad(k, format!("expected a whole number of cycles, got {v}"));
+            }
+        }
         if let Some(c) = self.cycles {
             if c == 0 {
                 return bad("solver.cycles", "expected at least 1 cycle".into());
@@ -358,6 +385,7 @@ impl Params {
             min_cycles: self.min_cycles,
             max_cycles: self.max_cycles,
             max_steps: self.max_steps,
+            accelerate: self.accelerate,
         };
         Case { robot, events, solver }
     }
@@ -536,6 +564,9 @@ impl Scene {
             min_cycles: s.min_cycles.unwrap_or(2),
             max_cycles: s.max_cycles.unwrap_or(200),
             max_steps: s.max_steps.unwrap_or(10_000_000),
+            accelerate: s.accelerate.unwrap_or(true),
+            cycles_raw: s.cycles.unwrap_or(0) as f64,
+            max_cycles_raw: s.max_cycles.unwrap_or(200) as f64,
         };
         if sf.input.waveform != WaveKind::Trapezoid && sf.input.rise.is_some() {
             return Err(inv("input.rise", "only a trapezoid input has a rise time".into()));
@@ -629,11 +660,17 @@ impl Scene {
         p
     }
 
+    /// Choose the integration method (`--method`): rk4, dopri5, rodas3 or rodas4.
+    pub fn set_method(&mut self, m: &str) -> Result<(), crate::error::Error> {
+        self.base.method = m.to_string();
+        self.base.validate().map_err(|(k, msg)| crate::error::Error::Override { arg: format!("--method {m}"), message: format!("{k}: {msg}") })
+    }
+
     /// Apply `key=value` overrides to the base parameters (`--set`).
     pub fn apply_overrides(&mut self, sets: &[String]) -> Result<(), crate::error::Error> {
         let orders: Vec<usize> = self.base.accumulators.iter().map(|a| a.coefficients.len()).collect();
         for s in sets {
-            let err = |m: String| crate::error::Error::Override { arg: s.clone(), message: m };
+            let err = |m: String| crate::error::Error::Override { arg: format!("--set {s}"), message: m };
             let (k, v) = s.split_once('=').ok_or_else(|| err("expected key=value".into()))?;
             let key = parse_key(k.trim(), self.base.n(), &orders).map_err(err)?;
             let v: f64 = v.trim().parse().map_err(|_| err(format!("expected a number after `=`, got `{}`", v.trim())))?;

@@ -198,6 +198,8 @@ pub struct SolverSpec {
     pub max_cycles: Option<u32>,
     /// Step budget per case (default 10,000,000).
     pub max_steps: Option<u64>,
+    /// Anderson(1) acceleration of the cycle map toward the steady state (default true).
+    pub accelerate: Option<bool>,
 }
 
 /// Sweep over scalar keys of the scene.

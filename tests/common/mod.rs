@@ -25,7 +25,7 @@ pub fn events(n: usize) -> EventSpec {
 }
 
 pub fn solver(method: Method) -> SolverSettings {
-    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000 }
+    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000, accelerate: true }
 }
 
 pub fn rodas(rtol: f64) -> Method {
