@@ -20,6 +20,11 @@ pub trait OdeSystem<T: Real, const N: usize> {
     fn jacobian(&self, t: T, y: &[T; N]) -> Tridiag<T, N>;
     /// Partial time derivative df/dt (zero where the input is constant).
     fn dfdt(&self, t: T, y: &[T; N]) -> [T; N];
+    /// f and df/dy at the same point (systems may share work between the two).
+    #[inline]
+    fn rhs_jac(&self, t: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>) {
+        (self.rhs(t, y), self.jacobian(t, y))
+    }
 }
 
 /// Integration method and its accuracy setting.

@@ -29,8 +29,11 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
         return Ok(y0);
     }
     let mut y = y0;
-    let mut f0 = sys.rhs(t0, &y);
+    // f and J at the same point share their pressure evaluations (rhs_jac).
+    let (mut f0, mut jac) = sys.rhs_jac(t0, &y);
+    let mut ft = sys.dfdt(t0, &y);
     stats.rhs_evals += 1;
+    stats.jac_evals += 1;
     if !all_finite(&f0) {
         return Err(Failure::NonFinite);
     }
@@ -39,10 +42,7 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
     let mut t = t0;
     let done_tol = h_min(t1, span);
     let gamma = T::c(tab.gamma);
-    // Jacobian and df/dt at (t, y): reused across rejected steps.
-    let mut jac_fresh = false;
-    let mut jac = sys.jacobian(t, &y);
-    let mut ft = sys.dfdt(t, &y);
+    // The Jacobian and df/dt at (t, y) are reused across rejected steps.
     loop {
         let remaining = t1 - t;
         if remaining <= done_tol {
@@ -57,12 +57,6 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
             return Err(Failure::MaxSteps);
         }
         budget.steps_left -= 1;
-        if !jac_fresh {
-            jac = sys.jacobian(t, &y);
-            ft = sys.dfdt(t, &y);
-            stats.jac_evals += 1;
-            jac_fresh = true;
-        }
         let lu = match jac.factor_shifted(T::one() / (h * gamma)) {
             Some(lu) => lu,
             None => {
@@ -80,7 +74,7 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
         let (accept, hnew) = ctrl.decide(h, err);
         if accept {
             let t_end = if last { t1 } else { t + h };
-            let f1 = sys.rhs(t_end, &y1);
+            let (f1, j1) = sys.rhs_jac(t_end, &y1);
             stats.rhs_evals += 1;
             if !all_finite(&f1) {
                 return Err(Failure::NonFinite);
@@ -91,7 +85,11 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
             y = y1;
             f0 = f1;
             h = hnew;
-            jac_fresh = false;
+            if t < t1 {
+                jac = j1;
+                ft = sys.dfdt(t, &y);
+                stats.jac_evals += 1;
+            }
         } else {
             stats.rejected += 1;
             h = hnew;

@@ -108,12 +108,8 @@ pub struct Robot<T: Real, const N: usize> {
 
 #[inline(always)]
 fn ssqrt<T: Real>(d: T) -> T {
-    let r = d.abs().sqrt();
-    if d < T::zero() {
-        -r
-    } else {
-        r
-    }
+    // Branch-free: the sign of a pressure difference is unpredictable near equilibrium.
+    d.abs().sqrt().copysign(d)
 }
 
 impl<T: Real, const N: usize> Robot<T, N> {
@@ -185,6 +181,36 @@ impl<T: Real, const N: usize> Robot<T, N> {
             acc = (acc + c[n]) * x;
         }
         acc
+    }
+
+    /// Scaled P and dP/dx of actuator i in one Horner pass.
+    #[inline(always)]
+    pub fn p_dp(&self, i: usize, x: T) -> (T, T) {
+        let c = &self.c[i];
+        // P(x) = x * Q(x), Q = c1 + c2 x + ...; P' = Q + x Q'.
+        let mut q = T::zero();
+        let mut dq = T::zero();
+        for n in (0..self.order).rev() {
+            dq = dq * x + q;
+            q = q * x + c[n];
+        }
+        (x * q, q + x * dq)
+    }
+
+    /// phi(d) and dphi/dd together (the sqrt law shares one square root).
+    #[inline(always)]
+    pub fn phi_dphi(&self, d: T) -> (T, T) {
+        if self.law == 0 {
+            let ad = d.abs();
+            let r = ad.sqrt();
+            let q = r.copysign(d);
+            let rf = if ad >= self.jac_floor { r } else { self.jac_floor.sqrt() };
+            let adf = ad.max(self.jac_floor);
+            let g = if adf < self.secant_below { T::one() / rf } else { T::c(0.5) / rf };
+            (q, g)
+        } else {
+            (self.phi(d), self.dphi(d))
+        }
     }
 
     /// Scaled dP/dx of actuator i.
@@ -294,18 +320,28 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
     }
 
     fn jacobian(&self, t: T, y: &[T; N]) -> Tridiag<T, N> {
+        self.rhs_jac(t, y).1
+    }
+
+    #[inline(always)]
+    fn rhs_jac(&self, t: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>) {
         let mut p = [T::zero(); N];
         let mut dp = [T::zero(); N];
         for i in 0..N {
-            p[i] = self.p(i, y[i]);
-            dp[i] = self.dp(i, y[i]);
+            (p[i], dp[i]) = self.p_dp(i, y[i]);
         }
-        // g_i = phi'(P_{i-1} - P_i)
+        // q_i = phi(P_{i-1} - P_i), g_i = phi'(P_{i-1} - P_i)
+        let mut q = [T::zero(); N];
         let mut g = [T::zero(); N];
         let mut up = self.u(t);
         for i in 0..N {
-            g[i] = self.dphi(up - p[i]);
+            (q[i], g[i]) = self.phi_dphi(up - p[i]);
             up = p[i];
+        }
+        let mut f = [T::zero(); N];
+        for i in 0..N {
+            let out = if i + 1 < N { self.b[i] * q[i + 1] } else { T::zero() };
+            f[i] = self.a[i] * q[i] - out;
         }
         let mut j = Tridiag::zero();
         for i in 0..N {
@@ -318,7 +354,7 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
                 j.sup[i] = self.b[i] * gout * dp[i + 1];
             }
         }
-        j
+        (f, j)
     }
 
     fn dfdt(&self, t: T, y: &[T; N]) -> [T; N] {
@@ -380,6 +416,28 @@ mod tests {
                     assert!((fd - an).abs() <= 1e-5 * (1.0 + fd.abs()), "{flow:?} J[{row}][{col}] fd {fd} an {an}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn fused_evaluations_match_the_separate_ones() {
+        for flow in [FlowLaw::Sqrt, FlowLaw::Piecewise { p_t: 500.0 }, FlowLaw::Smooth { p_t: 500.0 }] {
+            let r = Robot::<f64, 3>::new(&params(flow));
+            for &x in &[0.0, 1e-3, 0.013, 0.2, 0.45] {
+                for i in 0..3 {
+                    let (p, dp) = r.p_dp(i, x);
+                    assert!((p - r.p(i, x)).abs() <= 1e-15 && (dp - r.dp(i, x)).abs() <= 1e-14);
+                }
+            }
+            for &d in &[-0.3, -1e-5, -1e-9, 0.0, 1e-12, 1e-7, 2e-6, 0.01, 0.7] {
+                let (q, g) = r.phi_dphi(d);
+                assert_eq!(q, r.phi(d), "{flow:?} phi({d})");
+                assert!((g - r.dphi(d)).abs() <= 1e-12 * g.abs(), "{flow:?} dphi({d}): {g} vs {}", r.dphi(d));
+            }
+            let y = [0.2, 0.1, 0.05];
+            let (f, j) = r.rhs_jac(0.0, &y);
+            assert_eq!(f, r.rhs(0.0, &y));
+            assert_eq!(j.diag, r.jacobian(0.0, &y).diag);
         }
     }
 

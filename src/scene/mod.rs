@@ -684,7 +684,7 @@ impl Scene {
 }
 
 /// Default relative tolerance (see docs/PERFORMANCE.md for the measurement behind it).
-pub const DEFAULT_RTOL: f64 = 3e-8;
+pub const DEFAULT_RTOL: f64 = 5e-8;
 /// Default steady-state tolerance on V.
 pub const DEFAULT_STEADY_TOL: f64 = 1e-8;
 
