@@ -27,12 +27,24 @@ run_cfg() { # reps, name, args...
   python3 scripts/compare.py "$OUT/reference/results.csv" "$OUT/$name.1/results.csv"
 }
 run_cfg 3 default
+run_cfg 3 rodas4-7e-8 --set solver.rtol=7e-8 --set solver.atol=7e-10
 run_cfg 3 rodas4-1e-7 --set solver.rtol=1e-7 --set solver.atol=1e-9
 run_cfg 3 rodas3-1e-7 --method rodas3 --set solver.rtol=1e-7 --set solver.atol=1e-9
 run_cfg 3 rodas3-1e-6 --method rodas3 --set solver.rtol=1e-6 --set solver.atol=1e-8
 run_cfg 1 rk4-2e-5-6cycles --method rk4 --set solver.dt=2e-5 --set solver.cycles=6
-# f32 on the CPU is slow on large-K cases (see docs/PERFORMANCE.md): timed on the 289-case sample scene instead.
-# run_cfg 3 default-f32 --precision f32
+
+# f32 and dopri5 are slow on the large-K cases (docs/PERFORMANCE.md): time them on a 17 x 17
+# sample of the same grid (every 7th area), compared with the full reference by area.
+sed -e 's/^step = 5e-7/step = 3.5e-6/' -e 's/^name = .*/name = "sample"/' sweeps/paper-valves.toml > "$OUT/sample.toml"
+sample_cfg() { # name, args...
+  local name=$1; shift
+  $B run "$OUT/sample.toml" -q --out "$OUT/$name" "$@" >/dev/null
+  printf '%-28s %8.3f s  %7.0f cases/s  ' "$name (289)" "$(python3 -c "import json; print(json.load(open('$OUT/$name/summary.json'))['elapsed_s'])")" "$(python3 -c "import json; print(json.load(open('$OUT/$name/summary.json'))['cases_per_s'])")"
+  python3 scripts/compare.py "$OUT/reference/results.csv" "$OUT/$name/results.csv" --on valves.area2,valves.area3
+}
+sample_cfg sample-default
+sample_cfg sample-f32 --precision f32
+sample_cfg sample-dopri5-1e-8 --method dopri5 --set solver.rtol=1e-8 --set solver.atol=1e-10
 
 if python3 -c "import numba" 2>/dev/null; then
   echo "## numba RK4 baseline (dt 2e-5, 6 cycles, 1 core), random sample of ${NUMBA_SAMPLE:-200}"
