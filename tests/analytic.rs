@@ -313,3 +313,54 @@ fn jacobian_trait_is_used_consistently() {
     let f = sys.rhs(0.0, &[0.0; 3]);
     assert!(f[0] > 0.0 && f[1] == 0.0 && f[2] == 0.0);
 }
+
+#[test]
+fn time_dependent_inputs_agree_across_methods() {
+    // Sine and trapezoid inputs exercise the Rosenbrock df/dt terms (h gamma_i df/dt) and the
+    // extra breakpoints; explicit DOPRI5 needs neither, so agreement checks both.
+    for input in [
+        Waveform { kind: WaveKind::Sine, low: 0.0, high: 83e3, period: 2.0, duty: 0.5, rise: 0.0 },
+        Waveform { kind: WaveKind::Trapezoid, low: 5e3, high: 83e3, period: 2.0, duty: 0.5, rise: 0.2 },
+    ] {
+        let mut p = paper();
+        p.input = input;
+        let mut res = vec![];
+        for m in [dopri(1e-10), rodas(1e-10), Method::Rodas4 { rtol: 1e-10, atol: 1e-12 }] {
+            let mut s = solver(m);
+            s.cycles = Some(2);
+            let o = run_case(&p, &events(3), &s, Precision::F64);
+            assert!(o.status == Status::Ok || o.status == Status::EventMissing, "{:?}: {}", input.kind, o.message);
+            res.push(o);
+        }
+        for o in &res[1..] {
+            assert!((o.j_vol - res[0].j_vol).abs() < 1e-8, "{:?}: J {} vs {}", input.kind, o.j_vol, res[0].j_vol);
+            for (a, b) in [(o.v_max[1], res[0].v_max[1]), (o.v_min[2], res[0].v_min[2])] {
+                assert!((a - b).abs() < 1e-8, "{:?}: {a} vs {b}", input.kind);
+            }
+            assert_eq!(o.t_b.is_some(), res[0].t_b.is_some());
+            if let (Some(a), Some(b)) = (o.t_b, res[0].t_b) {
+                assert!((a - b).abs() < 1e-7);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_small_laminar_region_changes_the_objective_little_and_a_large_one_more() {
+    let base = paper();
+    let s = solver(rodas(1e-9));
+    let j0 = run_case(&base, &events(3), &s, Precision::F64).j_vol;
+    let mut dj = vec![];
+    for pt in [1.0, 100.0, 10_000.0] {
+        for flow in [FlowLaw::Piecewise { p_t: pt }, FlowLaw::Smooth { p_t: pt }] {
+            let mut p = base.clone();
+            p.flow = flow;
+            let o = run_case(&p, &events(3), &s, Precision::F64);
+            assert_eq!(o.status, Status::Ok);
+            dj.push(((o.j_vol - j0).abs(), pt));
+        }
+    }
+    // 1 Pa is below every pressure difference that matters here; 10 kPa is not.
+    assert!(dj.iter().filter(|(_, pt)| *pt == 1.0).all(|(d, _)| *d < 1e-4), "{dj:?}");
+    assert!(dj.iter().filter(|(_, pt)| *pt == 10_000.0).all(|(d, _)| *d > 1e-4), "{dj:?}");
+}

@@ -162,3 +162,22 @@ fn cases_whose_cycle_enters_a_decreasing_accumulator_region_are_flagged() {
     let mut rd = csv::Reader::from_path(out2.join("results.csv")).unwrap();
     assert!(rd.records().all(|r| &r.unwrap()[19] == "0"));
 }
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("small.toml");
+    std::fs::write(&scene, SMALL).unwrap();
+    let mut files = vec![];
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}"));
+        let r = Command::new(common::bin())
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"])
+            .output()
+            .unwrap();
+        assert!(r.status.success());
+        files.push(std::fs::read(out.join("results.csv")).unwrap());
+    }
+    assert_eq!(files[0], files[1], "results.csv must be byte-identical for 1 and 2 threads");
+}
