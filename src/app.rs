@@ -149,6 +149,9 @@ pub fn simulate(scene_path: Option<&Path>, opt: &SimulateOptions) -> Result<(Pat
     }
     scene.apply_overrides(&opt.sets)?;
     params = scene.base.clone();
+    params.validate().map_err(|(key, message)| {
+        Error::Scene(crate::error::SceneError::Invalid { file: scene.source.clone(), key, message })
+    })?;
     let case = params.resolve();
     let record = if opt.all_cycles { Record::AllCycles { samples: opt.samples } } else { Record::SteadyCycle { samples: opt.samples } };
     let (o, samples) = run_record(&case.robot, &case.events, &case.solver, opt.precision, record);

@@ -10,6 +10,14 @@ pub const ACTUATOR_RADIUS: f64 = 5e-3;
 pub const ACTUATOR_LENGTH: f64 = 0.300;
 
 /// Valve coefficient from orifice area (seed 000 eq. 8): K = Cd A sqrt(2 / rho).
+///
+/// Table IV's K1 = 1.64e-6 m^3 Pa^-1/2 s^-1 is an orifice of 5.907e-5 m^2:
+/// ```
+/// use softsweep::model::constants::{area_from_k, k_from_area, CD, RHO_WATER};
+/// let a1 = area_from_k(1.64e-6, CD, RHO_WATER);
+/// assert!((a1 - 5.907e-5).abs() < 1e-8);
+/// assert!((k_from_area(a1, CD, RHO_WATER) - 1.64e-6).abs() < 1e-18);
+/// ```
 pub fn k_from_area(area: f64, cd: f64, rho: f64) -> f64 {
     cd * area * (2.0 / rho).sqrt()
 }

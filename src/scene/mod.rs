@@ -720,6 +720,15 @@ pub fn axis_len(a: &AxisSpec) -> Result<u64, (String, String)> {
 }
 
 /// Expand an axis into its values; on failure (field, message).
+///
+/// ```
+/// use softsweep::scene::{axis_values, schema::AxisSpec};
+/// let a = AxisSpec { key: "valves.area2".into(), values: None, start: Some(5e-7), stop: Some(5.9e-5),
+///                    step: Some(5e-7), count: None, log: false };
+/// let v = axis_values(&a).unwrap();
+/// assert_eq!(v.len(), 118);           // the paper's grid
+/// assert_eq!(v[59], 3e-5);            // decimal grid values, not 2.9999999999999997e-5
+/// ```
 pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
     const MAX_AXIS: u64 = 100_000_000;
     let err = |k: &str, m: String| Err((k.to_string(), m));
