@@ -71,38 +71,78 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
         }
     };
     let n = scene.case_count();
-    let quiet = opt.quiet;
     let t0 = std::time::Instant::now();
-    let last = std::sync::Mutex::new(std::time::Instant::now());
-    let progress = |d: usize| {
-        if quiet {
-            return;
-        }
-        let mut l = last.lock().unwrap();
-        if l.elapsed().as_secs_f64() >= 2.0 || d == n {
-            *l = std::time::Instant::now();
-            let el = t0.elapsed().as_secs_f64();
-            eprintln!("softsweep: {d}/{n} cases, {:.0} cases/s, {el:.1} s", d as f64 / el.max(1e-9));
-        }
-    };
-    let outcomes = cpu::run_sweep(&scene, opt.precision, &progress);
+    let progress = Progress::new(n as u64, opt.quiet);
+    let outcomes = cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64));
+    progress.finish();
     let elapsed = t0.elapsed().as_secs_f64();
+    let dir = out_dir(&scene, opt.out.as_deref());
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes))?;
+    let mut files = vec!["results.csv".to_string()];
+    files.extend(crate::output::heatmap::write_all(&dir, &scene, &outcomes)?);
     let info = summary::RunInfo {
         backend: backend.into(),
         precision: opt.precision.as_str().into(),
         device: cpu_name(),
         threads: rayon::current_num_threads(),
         elapsed_s: elapsed,
+        files,
     };
     let sum = summary::summary(&scene, &outcomes, &info);
-    let dir = out_dir(&scene, opt.out.as_deref());
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
-    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes))?;
     write_atomic(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
         std::io::Write::write_all(w, b"\n")
     })?;
     Ok(RunReport { dir, summary: sum })
+}
+
+/// Progress: a bar with rate and ETA on a terminal (indicatif), plain lines every 2 s when
+/// stderr is not a terminal, nothing with --quiet.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: Option<std::sync::Mutex<std::time::Instant>>,
+    t0: std::time::Instant,
+    n: u64,
+}
+
+impl Progress {
+    fn new(n: u64, quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        let t0 = std::time::Instant::now();
+        if quiet {
+            return Progress { bar: None, plain: None, t0, n };
+        }
+        if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(n);
+            if let Ok(style) =
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {per_sec}  ETA {eta}  {elapsed}")
+            {
+                bar.set_style(style);
+            }
+            Progress { bar: Some(bar), plain: None, t0, n }
+        } else {
+            Progress { bar: None, plain: Some(std::sync::Mutex::new(t0)), t0, n }
+        }
+    }
+    fn update(&self, done: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+        } else if let Some(p) = &self.plain {
+            if let Ok(mut last) = p.lock() {
+                if last.elapsed().as_secs_f64() >= 2.0 || done == self.n {
+                    *last = std::time::Instant::now();
+                    let el = self.t0.elapsed().as_secs_f64();
+                    eprintln!("softsweep: {done}/{} cases, {:.0} cases/s, {el:.1} s", self.n, done as f64 / el.max(1e-9));
+                }
+            }
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
 }
 
 fn cpu_name() -> String {
@@ -175,5 +215,25 @@ pub fn simulate(scene_path: Option<&Path>, opt: &SimulateOptions) -> Result<(Pat
         }
         cw.flush()
     })?;
+    let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let vs: Vec<Vec<f64>> = (0..n).map(|i| samples.iter().map(|s| s.v[i]).collect()).collect();
+    // Legend labels: the accumulator's name up to any parenthesis ("Act 1 (front spiral)" -> "Act 1").
+    let names: Vec<String> = params.accumulators.iter().map(|a| a.name.split(" (").next().unwrap_or(&a.name).to_string()).collect();
+    let mut vlines = vec![];
+    for (label, v) in [("t_B", o.t_b), ("t_C", o.t_c), ("t_E", o.t_e), ("t_F", o.t_f)] {
+        if let Some(v) = v {
+            vlines.push((v, label.to_string()));
+        }
+    }
+    let plot = crate::output::plot::LinePlot {
+        series: (0..n).map(|i| crate::output::plot::Series { label: names[i].clone(), x: &t, y: &vs[i] }).collect(),
+        hlines: vec![(params.contact, format!("V_c {}", params.contact)), (params.anchor, format!("V_a {}", params.anchor))],
+        vlines,
+        x_label: if opt.all_cycles { "t (s)".into() } else { "t in the steady cycle (s)".into() },
+        y_label: "V (volume coefficient)".into(),
+        title: format!("{}: J_vol {:.4}, {}", scene.name, o.j_vol, o.status.as_str()),
+    };
+    let cv = crate::output::plot::line_plot(&plot);
+    write_atomic(&dir.join("trajectory.png"), |w| cv.write_png(w))?;
     Ok((path, o))
 }

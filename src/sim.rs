@@ -448,11 +448,16 @@ pub fn run_n<T: Real, const N: usize>(
             match r {
                 Ok(y1) => y = y1,
                 Err(f) => {
-                    let o = finish(p, ev, &obs, cycle, stats, f.into(), format!("integration failed in cycle {cycle} ({f:?})"), f64::NAN);
-                    let mut o = o;
-                    o.j_vol = f64::NAN;
-                    o.v_fwd = f64::NAN;
-                    o.v_rev = f64::NAN;
+                    let why = match f {
+                        Failure::MaxSteps => format!("the step budget (solver.max_steps = {}) ran out", s.max_steps),
+                        Failure::StepTooSmall => "the step size fell below what the precision resolves".to_string(),
+                        Failure::NonFinite => "the state became NaN or infinite".to_string(),
+                    };
+                    // Outputs of a partial cycle mean nothing: NaN / empty, with the reason.
+                    let mut o = Outcome::invalid(N, format!("integration failed in cycle {cycle}: {why}"));
+                    o.status = f.into();
+                    o.cycles = cycle;
+                    o.stats = stats;
                     all_samples.extend(sampler.out);
                     return (o, all_samples);
                 }

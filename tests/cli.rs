@@ -4,29 +4,7 @@
 mod common;
 use std::process::Command;
 
-const SMALL: &str = r#"
-name = "small"
-[[accumulators]]
-unit = "100kPa"
-coefficients = [1.60, 5.92, -11.14, 7.18]
-[[accumulators]]
-unit = "100kPa"
-coefficients = [0.44, 6.64, -8.79, 4.28]
-[[accumulators]]
-unit = "100kPa"
-coefficients = [-0.28, 10.61, -12.39, 5.06]
-[[valves]]
-k = 1.64e-6
-[[valves]]
-area = 1.1e-5
-[[valves]]
-area = 1.5e-6
-[input]
-waveform = "square"
-unit = "kPa"
-amplitude = 83.0
-period = 2.0
-[solver]
+static SMALL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::scene("small", r#"[solver]
 rtol = 1e-7
 [output]
 work = true
@@ -38,7 +16,7 @@ key = "valves.area3"
 start = 1e-6
 stop = 3e-6
 step = 1e-6
-"#;
+"#));
 
 fn run(args: &[&str]) -> (i32, String, String) {
     let r = Command::new(common::bin()).args(args).output().unwrap();
@@ -49,7 +27,7 @@ fn run(args: &[&str]) -> (i32, String, String) {
 fn run_writes_results_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, SMALL).unwrap();
+    std::fs::write(&scene, &*SMALL).unwrap();
     let out = dir.path().join("out");
     let (code, stdout, stderr) = run(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     assert_eq!(code, 0, "{stderr}");
@@ -57,7 +35,7 @@ fn run_writes_results_and_summary() {
     let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
     let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
     let expect: Vec<&str> = vec![
-        "case", "valves.area2", "valves.area3", "k1", "k2", "k3", "j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "v1_min",
+        "case", "i_valves.area2", "i_valves.area3", "valves.area2", "valves.area3", "k1", "k2", "k3", "j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "v1_min",
         "v1_max", "v2_min", "v2_max", "v3_min", "v3_max", "nonmonotone", "cycles", "status", "message", "steps", "rejected",
         "rhs_evals", "jac_evals",
     ];
@@ -88,22 +66,25 @@ fn run_writes_results_and_summary() {
     let jmax = rows.iter().map(|r| r[col("j_vol")].parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
     assert_eq!(best["j_vol"].as_f64().unwrap(), jmax);
     assert!(best["valves.area2"].is_number() && best["k3"].is_number());
-    // No temporary files left behind.
+    // No temporary files left behind: results, summary, 3 heatmaps x (csv, png).
     let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    assert_eq!(names.len(), 2, "{names:?}");
+    assert_eq!(names.len(), 8, "{names:?}");
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
 }
 
 #[test]
 fn f32_run_agrees_with_f64() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, SMALL).unwrap();
+    std::fs::write(&scene, &*SMALL).unwrap();
     let read = |p: &str| {
         let out = dir.path().join(p);
         let (code, _, e) = run(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q", "--precision", p]);
         assert_eq!(code, 0, "{e}");
         let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
-        rd.records().map(|r| (r.as_ref().unwrap()[6].parse::<f64>().unwrap(), r.unwrap()[21].to_string())).collect::<Vec<_>>()
+        let h = rd.headers().unwrap().clone();
+        let (j, st) = (h.iter().position(|c| c == "j_vol").unwrap(), h.iter().position(|c| c == "status").unwrap());
+        rd.records().map(|r| (r.as_ref().unwrap()[j].parse::<f64>().unwrap(), r.unwrap()[st].to_string())).collect::<Vec<_>>()
     };
     let (a, b) = (read("f64"), read("f32"));
     for (x, y) in a.iter().zip(&b) {
@@ -152,22 +133,24 @@ fn cases_whose_cycle_enters_a_decreasing_accumulator_region_are_flagged() {
     let (code, _, e) = run(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     assert_eq!(code, 0, "{e}");
     let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
-    let flags: Vec<String> = rd.records().map(|r| r.unwrap()[19].to_string()).collect();
+    let nm = rd.headers().unwrap().iter().position(|c| c == "nonmonotone").unwrap();
+    let flags: Vec<String> = rd.records().map(|r| r.unwrap()[nm].to_string()).collect();
     assert!(flags.iter().all(|f| f == "1"), "{flags:?}");
     let scene2 = dir.path().join("high.toml");
-    std::fs::write(&scene2, SMALL).unwrap();
+    std::fs::write(&scene2, &*SMALL).unwrap();
     let out2 = dir.path().join("high");
     let (code, _, _) = run(&["run", scene2.to_str().unwrap(), "--out", out2.to_str().unwrap(), "-q"]);
     assert_eq!(code, 0);
     let mut rd = csv::Reader::from_path(out2.join("results.csv")).unwrap();
-    assert!(rd.records().all(|r| &r.unwrap()[19] == "0"));
+    let nm = rd.headers().unwrap().iter().position(|c| c == "nonmonotone").unwrap();
+    assert!(rd.records().all(|r| &r.unwrap()[nm] == "0"));
 }
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("small.toml");
-    std::fs::write(&scene, SMALL).unwrap();
+    std::fs::write(&scene, &*SMALL).unwrap();
     let mut files = vec![];
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("t{threads}"));

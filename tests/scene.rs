@@ -6,29 +6,7 @@ use softsweep::error::SceneError;
 use softsweep::scene::Scene;
 use std::process::Command;
 
-const GOOD: &str = r#"
-name = "small"
-[[accumulators]]
-unit = "100kPa"
-coefficients = [1.60, 5.92, -11.14, 7.18]
-[[accumulators]]
-unit = "100kPa"
-coefficients = [0.44, 6.64, -8.79, 4.28]
-[[accumulators]]
-unit = "100kPa"
-coefficients = [-0.28, 10.61, -12.39, 5.06]
-[[valves]]
-k = 1.64e-6
-[[valves]]
-area = 1.1e-5
-[[valves]]
-area = 1.5e-6
-[input]
-waveform = "square"
-unit = "kPa"
-amplitude = 83.0
-period = 2.0
-[solver]
+static GOOD: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::scene("small", r#"[solver]
 rtol = 1e-6
 [[sweep.axes]]
 key = "valves.area2"
@@ -38,7 +16,7 @@ key = "valves.area3"
 start = 1e-6
 stop = 2e-6
 count = 2
-"#;
+"#));
 
 fn parse(text: &str) -> Result<Scene, SceneError> {
     Scene::from_str(text, "test.toml", "test")
@@ -46,7 +24,7 @@ fn parse(text: &str) -> Result<Scene, SceneError> {
 
 #[test]
 fn the_good_scene_parses() {
-    let s = parse(GOOD).unwrap();
+    let s = parse(&GOOD).unwrap();
     assert_eq!(s.case_count(), 4);
     assert_eq!(s.values(1), vec![1.0e-5, 2e-6]);
     assert_eq!(s.values(2), vec![1.2e-5, 1e-6]);
@@ -103,7 +81,7 @@ fn out_of_range_values_name_their_key() {
     expect_invalid(&GOOD.replace("coefficients = [1.60, 5.92, -11.14, 7.18]", "coefficients = [1.60]\nvref = -2e-5"), "accumulators[1].vref", "positive");
     expect_invalid(&GOOD.replace("period = 2.0", "period = 0.0"), "input.period", "positive");
     expect_invalid(&GOOD.replace("period = 2.0", "period = -1.0"), "input.period", "positive");
-    expect_invalid(&format!("{GOOD}\n[events]\ncontact = 1.3\nanchor = 1.2\n").replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[[sweep.axes]]\nkey = \"valves.area2\""), "events", "");
+    expect_invalid(&format!("{}\n[events]\ncontact = 1.3\nanchor = 1.2\n", &*GOOD).replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[[sweep.axes]]\nkey = \"valves.area2\""), "events", "");
     expect_invalid(&GOOD.replace("unit = \"kPa\"", "unit = \"kpa\""), "input.unit", "unknown pressure unit");
     expect_invalid(&GOOD.replace("k = 1.64e-6", "k = 1.64e-6\narea = 1e-5"), "valves[1]", "not both");
 }
@@ -160,7 +138,7 @@ fn cli_errors_write_nothing_and_exit_nonzero() {
     }
     // A bad --set names the key.
     let scene = dir.path().join("good.toml");
-    std::fs::write(&scene, GOOD).unwrap();
+    std::fs::write(&scene, &*GOOD).unwrap();
     let out = dir.path().join("out-set");
     let r = Command::new(common::bin())
         .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--set", "valves.k2=-1"])

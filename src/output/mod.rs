@@ -3,6 +3,8 @@
 //! it appears complete or not at all.
 
 pub mod atomic;
+pub mod heatmap;
+pub mod plot;
 pub mod results;
 pub mod summary;
 

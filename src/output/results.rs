@@ -1,6 +1,7 @@
 //! results.csv: one row per case, in case order (row-major over the axes, last axis fastest).
 //!
-//! Columns: `case`, one per swept key (named as written in the scene), `k1..kN` (effective
+//! Columns: `case`, `i_<key>` (0-based index along each axis), one per swept key (named as
+//! written in the scene), `k1..kN` (effective
 //! valve coefficients), `j_vol, v_fwd, v_rev, t_b, t_c, t_e, t_f`, `v<i>_min, v<i>_max` per
 //! actuator, `nonmonotone, cycles, status, message`, and with `output.work = true` the work
 //! counters `steps, rejected, rhs_evals, jac_evals`.
@@ -14,6 +15,7 @@ use std::io::Write;
 pub fn header(scene: &Scene) -> Vec<String> {
     let n = scene.base.n();
     let mut h = vec!["case".to_string()];
+    h.extend(scene.axes.iter().map(|a| format!("i_{}", a.name)));
     h.extend(scene.axes.iter().map(|a| a.name.clone()));
     h.extend((1..=n).map(|i| format!("k{i}")));
     h.extend(["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f"].map(String::from));
@@ -32,6 +34,7 @@ pub fn header(scene: &Scene) -> Vec<String> {
 pub fn row(scene: &Scene, idx: usize, o: &Outcome) -> Vec<String> {
     let p = scene.params(idx);
     let mut r = vec![idx.to_string()];
+    r.extend(scene.indices(idx).into_iter().map(|i| i.to_string()));
     r.extend(scene.values(idx).into_iter().map(fmt_f64));
     r.extend((0..p.n()).map(|i| fmt_f64(p.k(i))));
     r.extend([o.j_vol, o.v_fwd, o.v_rev].map(fmt_f64));

@@ -17,6 +17,8 @@ pub struct RunInfo {
     pub threads: usize,
     /// Wall time of the evaluation in s.
     pub elapsed_s: f64,
+    /// Files written besides summary.json.
+    pub files: Vec<String>,
 }
 
 /// Index of the case with the largest J_vol among cases whose objective is defined
@@ -75,12 +77,16 @@ pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
         work.add(&o.stats);
     }
     let b = &scene.base;
+    let two_d = scene.axes.len() == 2;
     let axes: Vec<Value> = scene
         .axes
         .iter()
-        .map(|a| {
+        .enumerate()
+        .map(|(k, a)| {
             json!({
-                "key": a.name, "canonical": a.key.canonical(), "count": a.values.len(),
+                "key": a.name, "canonical": a.key.canonical(), "unit": scene.unit_of(&a.key), "count": a.values.len(),
+                "role": if two_d { if k == 0 { "rows" } else { "columns" } } else { "axis" },
+                "index_column": format!("i_{}", a.name),
                 "min": a.values.iter().cloned().fold(f64::INFINITY, f64::min),
                 "max": a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
                 "log": a.log,
@@ -108,5 +114,7 @@ pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
         "nonmonotone_cases": outcomes.iter().filter(|o| o.nonmonotone).count(),
         "work": work,
         "best": best_case(outcomes).map(|i| case_json(scene, i, &outcomes[i])).unwrap_or(Value::Null),
+        "resolved_scene": scene.base,
+        "files": info.files,
     })
 }

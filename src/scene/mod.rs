@@ -615,6 +615,30 @@ impl Scene {
                 axes.push(Axis { name: a.key.clone(), key, values, log: a.log });
             }
         }
+        for (k, m) in sf.output.heatmaps.iter().enumerate() {
+            if !crate::output::heatmap::METRICS.contains(&m.as_str()) {
+                return Err(inv(
+                    &format!("output.heatmaps[{}]", k + 1),
+                    format!("unknown metric `{m}`; expected one of {}", crate::output::heatmap::METRICS.join(", ")),
+                ));
+            }
+        }
+        for (k, sl) in sf.output.slices.iter().enumerate() {
+            let p = format!("output.slices[{}]", k + 1);
+            for (field, key) in [("rows", &sl.rows), ("columns", &sl.columns)] {
+                if !axes.iter().any(|a| &a.name == key) {
+                    return Err(inv(&format!("{p}.{field}"), format!("`{key}` is not a swept key; expected one of the sweep.axes keys")));
+                }
+            }
+            if sl.rows == sl.columns {
+                return Err(inv(&format!("{p}.columns"), "rows and columns must be different axes".into()));
+            }
+            for key in sl.at.keys() {
+                if !axes.iter().any(|a| &a.name == key) || key == &sl.rows || key == &sl.columns {
+                    return Err(inv(&format!("{p}.at.{key}"), "expected a swept key other than rows and columns".into()));
+                }
+            }
+        }
         let mut h = Sha256::new();
         h.update(text.as_bytes());
         let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>();
@@ -627,6 +651,25 @@ impl Scene {
             output: sf.output.clone(),
             description: sf.description.clone().unwrap_or_default(),
         })
+    }
+
+    /// Unit of a key's values, for axis labels and the sidecar.
+    pub fn unit_of(&self, key: &Key) -> String {
+        let b = &self.base;
+        match *key {
+            Key::Density => "kg/m^3".into(),
+            Key::Cd | Key::ValveCd(_) | Key::Scale(_) | Key::Duty | Key::Weight(_) | Key::Rtol | Key::Atol | Key::SteadyTol => "-".into(),
+            Key::ValveK(_) => "m^3 Pa^-1/2 s^-1".into(),
+            Key::ValveArea(_) => "m^2".into(),
+            Key::Vref(_) => "m^3".into(),
+            Key::Radius(_) | Key::Length(_) => "m".into(),
+            Key::Coeff(i, _) => b.accumulators[i].unit.clone(),
+            Key::Laminar => b.laminar_unit.0.clone(),
+            Key::Low | Key::Amplitude => b.input_unit.0.clone(),
+            Key::Period | Key::Rise | Key::Dt => "s".into(),
+            Key::Contact | Key::Anchor => "V".into(),
+            Key::Cycles | Key::MaxCycles => "cycles".into(),
+        }
     }
 
     /// Number of cases (1 without axes).

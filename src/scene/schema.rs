@@ -234,7 +234,7 @@ pub struct AxisSpec {
 }
 
 /// Output options.
-#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     /// Output folder (default out/<name>/).
@@ -242,4 +242,34 @@ pub struct OutputSpec {
     /// Add work-count columns (steps, rejected, rhs_evals, jac_evals) to results.csv.
     #[serde(default)]
     pub work: bool,
+    /// Metrics drawn as heatmaps of a 2-D sweep (default j_vol, v_fwd, v_rev).
+    #[serde(default = "default_heatmaps")]
+    pub heatmaps: Vec<String>,
+    /// 2-D slices of a sweep with more axes, drawn as heatmaps too.
+    #[serde(default)]
+    pub slices: Vec<SliceSpec>,
+}
+
+/// A 2-D slice: two swept keys as rows and columns; every other axis held at the value given
+/// in `at` (nearest grid value) or, when absent, at the best case's value.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SliceSpec {
+    /// Swept key shown as rows.
+    pub rows: String,
+    /// Swept key shown as columns.
+    pub columns: String,
+    /// Values of the other swept keys.
+    #[serde(default)]
+    pub at: std::collections::BTreeMap<String, f64>,
+}
+
+fn default_heatmaps() -> Vec<String> {
+    ["j_vol", "v_fwd", "v_rev"].map(String::from).to_vec()
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { dir: None, work: false, heatmaps: default_heatmaps(), slices: vec![] }
+    }
 }

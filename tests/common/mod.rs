@@ -39,3 +39,32 @@ pub fn dopri(rtol: f64) -> Method {
 pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_softsweep")
 }
+
+/// The robot and input part of the small test scenes (Table III accumulators, 0/83 kPa square
+/// wave); test files append their own name, solver, sweep and output sections with `scene()`.
+pub const ROBOT: &str = r#"[[accumulators]]
+unit = "100kPa"
+coefficients = [1.60, 5.92, -11.14, 7.18]
+[[accumulators]]
+unit = "100kPa"
+coefficients = [0.44, 6.64, -8.79, 4.28]
+[[accumulators]]
+unit = "100kPa"
+coefficients = [-0.28, 10.61, -12.39, 5.06]
+[[valves]]
+k = 1.64e-6
+[[valves]]
+area = 1.1e-5
+[[valves]]
+area = 1.5e-6
+[input]
+waveform = "square"
+unit = "kPa"
+amplitude = 83.0
+period = 2.0
+"#;
+
+/// A scene text: `name = "<name>"`, the shared robot, then `rest`.
+pub fn scene(name: &str, rest: &str) -> String {
+    format!("name = \"{name}\"\n{ROBOT}{rest}")
+}

@@ -1,0 +1,143 @@
+//! Heatmaps of a 2-D sweep: `heatmap-<metric>.csv` (first row the column-axis values, first
+//! column the row-axis values, top-left cell `rows\columns`, NaN for failed cells; readable by
+//! `pandas.read_csv(path, index_col=0)` and MATLAB `readmatrix`) and `heatmap-<metric>.png`.
+//! Rows are the scene's first axis, columns its second.
+
+use super::atomic::write_atomic;
+use super::fmt_f64;
+use super::plot::{heatmap, Heatmap};
+use super::summary::best_case;
+use crate::error::Error;
+use crate::scene::Scene;
+use crate::sim::Outcome;
+use std::path::Path;
+
+/// Metrics a heatmap can show.
+pub const METRICS: &[&str] = &["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "cycles"];
+
+/// Value of a metric for one case (NaN when absent or failed).
+pub fn metric(o: &Outcome, name: &str) -> f64 {
+    let opt = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    if !o.status.has_objective() {
+        return f64::NAN;
+    }
+    match name {
+        "j_vol" => o.j_vol,
+        "v_fwd" => o.v_fwd,
+        "v_rev" => o.v_rev,
+        "t_b" => opt(o.t_b),
+        "t_c" => opt(o.t_c),
+        "t_e" => opt(o.t_e),
+        "t_f" => opt(o.t_f),
+        "cycles" => o.cycles as f64,
+        _ => f64::NAN,
+    }
+}
+
+/// The rows x columns matrix of a metric (row-major: case order of a 2-axis scene).
+pub fn matrix(outcomes: &[Outcome], name: &str) -> Vec<f64> {
+    outcomes.iter().map(|o| metric(o, name)).collect()
+}
+
+/// One 2-D view of a sweep: row axis, column axis and the flat case index of every cell.
+struct View {
+    rows: usize,
+    cols: usize,
+    cases: Vec<usize>,
+    suffix: String,
+    note: String,
+}
+
+fn views(scene: &Scene, outcomes: &[Outcome]) -> Vec<View> {
+    let mut v = vec![];
+    if scene.axes.len() == 2 {
+        v.push(View { rows: 0, cols: 1, cases: (0..outcomes.len()).collect(), suffix: String::new(), note: String::new() });
+    }
+    let best = best_case(outcomes).map(|i| scene.indices(i));
+    for sl in &scene.output.slices {
+        let r = scene.axes.iter().position(|a| a.name == sl.rows).unwrap();
+        let c = scene.axes.iter().position(|a| a.name == sl.columns).unwrap();
+        // Fixed indices of the other axes.
+        let mut fixed: Vec<usize> = best.clone().unwrap_or_else(|| vec![0; scene.axes.len()]);
+        let mut note = vec![];
+        for (k, a) in scene.axes.iter().enumerate() {
+            if k == r || k == c {
+                continue;
+            }
+            if let Some(want) = sl.at.get(&a.name) {
+                fixed[k] = a
+                    .values
+                    .iter()
+                    .enumerate()
+                    .min_by(|x, y| (x.1 - want).abs().total_cmp(&(y.1 - want).abs()))
+                    .map(|(i, _)| i)
+                    .unwrap_or(0);
+            }
+            note.push(format!("{}={}", a.name, fmt_f64(a.values[fixed[k]])));
+        }
+        let (nr, nc) = (scene.axes[r].values.len(), scene.axes[c].values.len());
+        let mut cases = Vec::with_capacity(nr * nc);
+        for i in 0..nr {
+            for j in 0..nc {
+                let mut idx = fixed.clone();
+                idx[r] = i;
+                idx[c] = j;
+                // Flat index, row-major (last axis fastest).
+                let flat = idx.iter().zip(&scene.axes).fold(0usize, |acc, (ix, a)| acc * a.values.len() + ix);
+                cases.push(flat);
+            }
+        }
+        v.push(View { rows: r, cols: c, cases, suffix: format!("-{}-{}", sl.rows, sl.columns), note: note.join(", ") });
+    }
+    v
+}
+
+/// Write the heatmap CSV and PNG of every metric the scene asks for, for a 2-D sweep and for
+/// every slice in `output.slices`; returns the file names.
+pub fn write_all(dir: &Path, scene: &Scene, outcomes: &[Outcome]) -> Result<Vec<String>, Error> {
+    let mut files = vec![];
+    let best_idx = best_case(outcomes);
+    for view in views(scene, outcomes) {
+        files.extend(write_view(dir, scene, outcomes, &view, best_idx)?);
+    }
+    Ok(files)
+}
+
+fn write_view(dir: &Path, scene: &Scene, outcomes: &[Outcome], view: &View, best_idx: Option<usize>) -> Result<Vec<String>, Error> {
+    let (ya, xa) = (&scene.axes[view.rows], &scene.axes[view.cols]);
+    let best = best_idx.and_then(|b| view.cases.iter().position(|&c| c == b)).map(|k| (k / xa.values.len(), k % xa.values.len()));
+    let mut files = vec![];
+    let sub: Vec<Outcome> = view.cases.iter().map(|&c| outcomes[c].clone()).collect();
+    for name in &scene.output.heatmaps {
+        let m = matrix(&sub, name);
+        let csv_name = format!("heatmap-{name}{}.csv", view.suffix);
+        write_atomic(&dir.join(&csv_name), |w| {
+            let mut cw = csv::Writer::from_writer(w);
+            let mut head = vec![format!("{}\\{}", ya.name, xa.name)];
+            head.extend(xa.values.iter().map(|v| fmt_f64(*v)));
+            cw.write_record(&head)?;
+            for (r, y) in ya.values.iter().enumerate() {
+                let mut row = vec![fmt_f64(*y)];
+                row.extend(m[r * xa.values.len()..(r + 1) * xa.values.len()].iter().map(|v| fmt_f64(*v)));
+                cw.write_record(&row)?;
+            }
+            cw.flush()
+        })?;
+        files.push(csv_name);
+        let png_name = format!("heatmap-{name}{}.png", view.suffix);
+        let hm = Heatmap {
+            values: &m,
+            xs: &xa.values,
+            ys: &ya.values,
+            x_label: format!("{} ({})", xa.name, scene.unit_of(&xa.key)),
+            y_label: format!("{} ({})", ya.name, scene.unit_of(&ya.key)),
+            title: if view.note.is_empty() { format!("{name} - {}", scene.name) } else { format!("{name} at {}", view.note) },
+            optimum: best,
+            optimum_label: "max j_vol".into(),
+        };
+        let cv = heatmap(&hm);
+        write_atomic(&dir.join(&png_name), |w| cv.write_png(w))?;
+        files.push(png_name);
+    }
+    Ok(files)
+}
