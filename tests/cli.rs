@@ -4,19 +4,9 @@
 mod common;
 use std::process::Command;
 
-static SMALL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::scene("small", r#"[solver]
-rtol = 1e-7
-[output]
+static SMALL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::small_scene("small", "[output]
 work = true
-[[sweep.axes]]
-key = "valves.area2"
-values = [1.0e-5, 1.2e-5]
-[[sweep.axes]]
-key = "valves.area3"
-start = 1e-6
-stop = 3e-6
-step = 1e-6
-"#));
+"));
 
 fn run(args: &[&str]) -> (i32, String, String) {
     let r = Command::new(common::bin()).args(args).output().unwrap();

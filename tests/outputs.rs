@@ -6,17 +6,7 @@ mod common;
 use softsweep::output::plot::{HeatLayout, FAILED, FAILED_HATCH};
 use std::process::Command;
 
-static SCENE: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::scene("outputs", r#"[solver]
-rtol = 1e-7
-[[sweep.axes]]
-key = "valves.area2"
-values = [1.0e-5, 1.2e-5]
-[[sweep.axes]]
-key = "valves.area3"
-start = 1e-6
-stop = 3e-6
-step = 1e-6
-"#));
+static SCENE: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::small_scene("outputs", ""));
 
 fn run_scene(text: &str, dir: &std::path::Path) -> std::path::PathBuf {
     let scene = dir.join("scene.toml");

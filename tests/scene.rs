@@ -6,17 +6,7 @@ use softsweep::error::SceneError;
 use softsweep::scene::Scene;
 use std::process::Command;
 
-static GOOD: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::scene("small", r#"[solver]
-rtol = 1e-6
-[[sweep.axes]]
-key = "valves.area2"
-values = [1.0e-5, 1.2e-5]
-[[sweep.axes]]
-key = "valves.area3"
-start = 1e-6
-stop = 2e-6
-count = 2
-"#));
+static GOOD: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::small_scene("small", ""));
 
 fn parse(text: &str) -> Result<Scene, SceneError> {
     Scene::from_str(text, "test.toml", "test")
@@ -25,9 +15,9 @@ fn parse(text: &str) -> Result<Scene, SceneError> {
 #[test]
 fn the_good_scene_parses() {
     let s = parse(&GOOD).unwrap();
-    assert_eq!(s.case_count(), 4);
+    assert_eq!(s.case_count(), 6);
     assert_eq!(s.values(1), vec![1.0e-5, 2e-6]);
-    assert_eq!(s.values(2), vec![1.2e-5, 1e-6]);
+    assert_eq!(s.values(3), vec![1.2e-5, 1e-6]);
 }
 
 fn expect_parse(text: &str, line: usize, what: &str) {
@@ -96,7 +86,7 @@ fn anchor_at_or_below_contact_is_rejected() {
 #[test]
 fn empty_and_bad_axes_are_rejected() {
     expect_invalid(&GOOD.replace("values = [1.0e-5, 1.2e-5]", "values = []"), "sweep.axes[1].values", "empty");
-    expect_invalid(&GOOD.replace("count = 2", "count = 0"), "sweep.axes[2].count", "empty");
+    expect_invalid(&GOOD.replace("step = 1e-6", "count = 0"), "sweep.axes[2].count", "empty");
     expect_invalid(&GOOD.replace("key = \"valves.area2\"", "key = \"valves.area9\""), "sweep.axes[1].key", "out of range");
     expect_invalid(&GOOD.replace("key = \"valves.area2\"", "key = \"valve.area2\""), "sweep.axes[1].key", "expected one of");
     // A swept value that is itself invalid names the axis and the value.
@@ -106,12 +96,10 @@ fn empty_and_bad_axes_are_rejected() {
 
 #[test]
 fn a_sweep_too_large_for_memory_is_refused() {
-    let t = GOOD.replace("values = [1.0e-5, 1.2e-5]", "start = 1e-6\nstop = 2e-5\ncount = 100000000").replace("count = 2", "count = 100000000");
+    let t = GOOD.replace("values = [1.0e-5, 1.2e-5]", "start = 1e-6\nstop = 2e-5\ncount = 100000000").replace("step = 1e-6", "count = 100000000");
     expect_invalid(&t, "sweep.axes", "fit in memory");
-    let t = GOOD.replace("count = 2", "count = 2\n[sweep]\n").replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[[sweep.axes]]\nkey = \"valves.area2\"");
-    let _ = t;
     let t = format!("{}\n", GOOD.replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[sweep]\nmax_cases = 3\n[[sweep.axes]]\nkey = \"valves.area2\""));
-    expect_invalid(&t, "sweep.axes", "4 cases, more than the 3 allowed by sweep.max_cases");
+    expect_invalid(&t, "sweep.axes", "6 cases, more than the 3 allowed by sweep.max_cases");
 }
 
 #[test]

@@ -64,6 +64,24 @@ amplitude = 83.0
 period = 2.0
 "#;
 
+/// Solver and a 2 x 3 sweep over valve areas shared by the small test scenes.
+pub const SWEEP_2X3: &str = r#"[solver]
+rtol = 1e-7
+[[sweep.axes]]
+key = "valves.area2"
+values = [1.0e-5, 1.2e-5]
+[[sweep.axes]]
+key = "valves.area3"
+start = 1e-6
+stop = 3e-6
+step = 1e-6
+"#;
+
+/// The small 2 x 3 test scene, followed by `extra` (more tables).
+pub fn small_scene(name: &str, extra: &str) -> String {
+    scene(name, &format!("{SWEEP_2X3}{extra}"))
+}
+
 /// A scene text: `name = "<name>"`, the shared robot, then `rest`.
 pub fn scene(name: &str, rest: &str) -> String {
     format!("name = \"{name}\"\n{ROBOT}{rest}")
