@@ -5,7 +5,7 @@
 //! Time is cycle-local (each cycle runs on [0, period]), so event times are those of Fig. 12
 //! and f32 keeps its resolution over any number of cycles.
 
-use crate::method::{integrate, Budget, Dense, Failure, Method, NoObserver, Observer, Stats};
+use crate::method::{integrate, Budget, Dense, Failure, Method, Observer, Stats};
 use crate::model::input::{Span, Window};
 use crate::model::{Robot, RobotParams};
 use crate::real::Real;
@@ -572,7 +572,6 @@ fn sample_cycle<T: Real, const N: usize>(
             Err(_) => break,
         }
     }
-    let _ = NoObserver;
     sampler.out
 }
 
