@@ -295,6 +295,20 @@ impl<T: Real, const N: usize> Robot<T, N> {
         out
     }
 
+    /// Flat parameters for the GPU kernels (layout in shaders/robot_rhs.wgsl): a, b, scaled
+    /// coefficients (N x order), p_t, 1/sqrt(p_t), and the input level at t = 0 of the piece.
+    /// Returns (params, order, law).
+    pub fn gpu_params(&self) -> (Vec<f64>, usize, u8) {
+        let mut v: Vec<f64> = self.a.iter().chain(self.b.iter()).map(|x| x.f64()).collect();
+        for i in 0..N {
+            v.extend(self.c[i][..self.order].iter().map(|x| x.f64()));
+        }
+        v.push(self.pt.f64());
+        v.push(self.inv_sqrt_pt.f64());
+        v.push(self.u(T::zero()).f64());
+        (v, self.order, self.law)
+    }
+
     /// Input pressure in Pa at t.
     pub fn u_pa(&self, t: T) -> f64 {
         self.u(t).f64() * self.p_ref
