@@ -323,6 +323,19 @@ pub enum Record {
     },
 }
 
+/// What a backend records of the evaluated cycle: each event as (time in the cycle, extender
+/// x = V - 1 there) and the range of every actuator's x. The objective is formed from it by
+/// [`outcome_from`], the one place for eq. 22-24, whichever backend integrated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleRecord {
+    /// t_B, t_C, t_E, t_F with the extender's x at each.
+    pub events: [Option<(f64, f64)>; 4],
+    /// Smallest x_i over the cycle.
+    pub x_min: Vec<f64>,
+    /// Largest x_i over the cycle.
+    pub x_max: Vec<f64>,
+}
+
 fn finish<T: Real, const N: usize>(
     p: &RobotParams,
     ev: &EventSpec,
@@ -330,23 +343,43 @@ fn finish<T: Real, const N: usize>(
     cycles: u32,
     stats: Stats,
     status: Status,
+    message: String,
+    residual: f64,
+) -> Outcome {
+    let conv = |e: Option<(f64, T)>| e.map(|(t, x)| (t, x.f64()));
+    let rec = CycleRecord {
+        events: [conv(obs.tb), conv(obs.tc), conv(obs.te), conv(obs.tf)],
+        x_min: obs.xmin.iter().map(|x| x.f64()).collect(),
+        x_max: obs.xmax.iter().map(|x| x.f64()).collect(),
+    };
+    outcome_from(p, ev, &rec, cycles, stats, status, message, residual)
+}
+
+/// The objective (seed 000 eq. 22-24) and status of an evaluated cycle.
+#[allow(clippy::too_many_arguments)]
+pub fn outcome_from(
+    p: &RobotParams,
+    ev: &EventSpec,
+    rec: &CycleRecord,
+    cycles: u32,
+    stats: Stats,
+    status: Status,
     mut message: String,
     residual: f64,
 ) -> Outcome {
-    let t = |e: Option<(f64, T)>| e.map(|(t, _)| t);
-    let x = |e: Option<(f64, T)>| e.map(|(_, x)| x.f64());
-    let v_fwd = match (obs.tb, obs.tc) {
-        (Some(b), Some(c)) if c.0 > b.0 => x(Some(c)).unwrap() - x(Some(b)).unwrap(),
+    let [tb, tc, te, tf] = rec.events;
+    let v_fwd = match (tb, tc) {
+        (Some(b), Some(c)) if c.0 > b.0 => c.1 - b.1,
         _ => 0.0,
     };
-    let v_rev = match (obs.te, obs.tf) {
-        (Some(e), Some(f)) if f.0 > e.0 => x(Some(e)).unwrap() - x(Some(f)).unwrap(),
+    let v_rev = match (te, tf) {
+        (Some(e), Some(f)) if f.0 > e.0 => e.1 - f.1,
         _ => 0.0,
     };
     let [c1, c2, c3] = ev.weights;
     let j_vol = c1 * v_fwd * v_fwd + c2 * v_rev * v_rev - c3 * (v_fwd - v_rev) * (v_fwd - v_rev);
     let mut missing = vec![];
-    for (name, e) in [("t_B", obs.tb), ("t_C", obs.tc), ("t_E", obs.te), ("t_F", obs.tf)] {
+    for (name, e) in [("t_B", tb), ("t_C", tc), ("t_E", te), ("t_F", tf)] {
         if e.is_none() {
             missing.push(name);
         }
@@ -363,17 +396,17 @@ fn finish<T: Real, const N: usize>(
             message = format!("{message}; {m}");
         }
     }
-    let v_min: Vec<f64> = obs.xmin.iter().map(|x| x.f64() + 1.0).collect();
-    let v_max: Vec<f64> = obs.xmax.iter().map(|x| x.f64() + 1.0).collect();
-    let nonmonotone = (0..N).any(|i| nonmonotone_on(p, i, v_min[i], v_max[i]));
+    let v_min: Vec<f64> = rec.x_min.iter().map(|x| x + 1.0).collect();
+    let v_max: Vec<f64> = rec.x_max.iter().map(|x| x + 1.0).collect();
+    let nonmonotone = (0..v_min.len()).any(|i| nonmonotone_on(p, i, v_min[i], v_max[i]));
     Outcome {
         j_vol,
         v_fwd,
         v_rev,
-        t_b: t(obs.tb),
-        t_c: t(obs.tc),
-        t_e: t(obs.te),
-        t_f: t(obs.tf),
+        t_b: tb.map(|e| e.0),
+        t_c: tc.map(|e| e.0),
+        t_e: te.map(|e| e.0),
+        t_f: tf.map(|e| e.0),
         v_min,
         v_max,
         cycles,
