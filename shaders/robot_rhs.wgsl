@@ -1,7 +1,7 @@
 // Right-hand side of the serial robot (seed 000 eq. 1/21) for a batch of states: one
 // invocation evaluates f(x) for one state. The first GPU slice (issue 3 builds the integrators
 // on it). Specialised by text substitution in src/backend/gpu.rs:
-//   REAL = f32 | f64, N_SEG = segments, ORDER = polynomial order, LAW = 0 sqrt | 1 piecewise |
+//   REAL = f32 | f64 (phi and pressure come from robot_common.wgsl), N_SEG = segments, ORDER = polynomial order, LAW = 0 sqrt | 1 piecewise |
 //   2 smooth. Only + - * / sqrt are used (f64 transcendentals are unreliable on some drivers).
 // Parameter layout (array<REAL>), written by Robot::gpu_params:
 //   [0, N)            a_i = K_i sqrt(p_ref) / Vref_i
@@ -17,26 +17,10 @@ const N: u32 = N_SEGu;
 const NC: u32 = ORDERu;
 const P_PT: u32 = 2u * N + N * NC;
 
-fn phi(d: REAL) -> REAL {
-    let pt = params[P_PT];
-    let ad = abs(d);
-    if (LAWu == 2u) {
-        return d / sqrt(sqrt(d * d + pt * pt));
-    }
-    if (LAWu == 1u && ad < pt) {
-        return d * params[P_PT + 1u];
-    }
-    let r = sqrt(ad);
-    return select(r, -r, d < REAL(0.0));
+fn prm(k: u32) -> REAL {
+    return params[k];
 }
 
-fn pressure(i: u32, x: REAL) -> REAL {
-    var acc = REAL(0.0);
-    for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
-        acc = (acc + params[2u * N + i * NC + u32(n)]) * x;
-    }
-    return acc;
-}
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

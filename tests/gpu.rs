@@ -8,6 +8,18 @@ fn require_gpu() -> bool {
     std::env::var("SOFTSWEEP_REQUIRE_GPU").map(|v| v == "1").unwrap_or(false)
 }
 
+/// The GPU context, or None (skip) when there is no adapter and SOFTSWEEP_REQUIRE_GPU is unset.
+fn context() -> Option<softsweep::backend::gpu::GpuContext> {
+    match softsweep::backend::gpu::GpuContext::new() {
+        Ok(c) => Some(c),
+        Err(e) => {
+            assert!(!require_gpu(), "SOFTSWEEP_REQUIRE_GPU=1 but: {e}");
+            eprintln!("SKIP: {e}");
+            None
+        }
+    }
+}
+
 #[test]
 fn an_adapter_is_found_with_sane_limits() {
     let a = list_adapters();
@@ -39,7 +51,6 @@ fn devices_command_lists_adapters() {
 }
 
 mod rhs {
-    use softsweep::backend::gpu::GpuContext;
     use softsweep::method::OdeSystem;
     use softsweep::model::{FlowLaw, Robot, RobotParams};
 
@@ -51,14 +62,7 @@ mod rhs {
     /// ulps of the largest rate, f64 to 1e-13 relative.
     #[test]
     fn wgsl_rhs_matches_the_cpu_reference() {
-        let ctx = match GpuContext::new() {
-            Ok(c) => c,
-            Err(e) => {
-                assert!(!super::require_gpu(), "SOFTSWEEP_REQUIRE_GPU=1 but: {e}");
-                eprintln!("SKIP: {e}");
-                return;
-            }
-        };
+        let Some(ctx) = super::context() else { return };
         // 1,000 states over and beyond the visited range, including equilibrium (dP = 0).
         let mut states = vec![];
         let mut s: u64 = 12345;
@@ -90,6 +94,102 @@ mod rhs {
                 let g64 = ctx.robot_rhs(&gp, 3, order, law, &states, true).unwrap();
                 let worst = g64.iter().zip(&cpu64).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 assert!(worst <= 1e-13 * scale, "{flow:?}: GPU f64 vs CPU f64 {worst:e}");
+            }
+        }
+    }
+}
+
+mod rk4_cases {
+    use softsweep::method::Method;
+    use softsweep::model::{FlowLaw, WaveKind, Waveform};
+    use softsweep::scene::Case;
+    use softsweep::sim::{run_case, Precision};
+
+    /// Random cases over wide ranges (K over 4 decades, 20 kPa - 1 MPa, 0.2 - 5 s, square and
+    /// trapezoid, sqrt and laminar laws), fixed cycles and steady-state mode.
+    fn cases() -> Vec<Case> {
+        let mut s: u64 = 7;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = vec![];
+        for k in 0..64 {
+            let mut p = super::common::paper();
+            p.k[1] = 10f64.powf(-9.5 + 4.0 * rnd());
+            p.k[2] = 10f64.powf(-9.5 + 4.0 * rnd());
+            let amp = 2e4 * 50f64.powf(rnd());
+            let period = 0.2 * 25f64.powf(rnd());
+            p.input = if k % 2 == 0 {
+                Waveform { kind: WaveKind::Square, low: 0.0, high: amp, period, duty: 0.5, rise: 0.0 }
+            } else {
+                Waveform { kind: WaveKind::Trapezoid, low: 0.0, high: amp, period, duty: 0.5, rise: 0.05 * period }
+            };
+            p.flow = if k % 4 == 1 { FlowLaw::Piecewise { p_t: 200.0 } } else { FlowLaw::Sqrt };
+            // 400 steps a cycle keeps every case under lavapipe's loop bound (see the next test).
+            let mut solver = super::common::solver(Method::Rk4 { dt: period / 400.0 });
+            solver.accelerate = false;
+            solver.max_cycles = 12;
+            solver.steady_tol = 1e-8;
+            solver.cycles = if k % 3 == 0 { Some(3) } else { None };
+            out.push(Case { robot: p, events: super::common::events(3), solver });
+        }
+        out
+    }
+
+    #[test]
+    fn a_case_the_driver_cuts_short_is_refused_not_returned() {
+        let Some(ctx) = super::context() else { return };
+        // 3 cycles of 8,000 steps: more than lavapipe lets one shader loop run.
+        let mut c = cases().remove(0);
+        c.solver.method = Method::Rk4 { dt: c.robot.input.period / 8000.0 };
+        c.solver.cycles = Some(3);
+        let cpu = run_case(&c.robot, &c.events, &c.solver, Precision::F64);
+        match ctx.run_rk4(std::slice::from_ref(&c), true) {
+            Ok(g) => {
+                // A driver without the bound (a real GPU) must give the CPU's answer.
+                assert_eq!(g[0].stats.steps, cpu.stats.steps);
+                assert!((g[0].j_vol - cpu.j_vol).abs() < 1e-12);
+            }
+            Err(softsweep::backend::gpu::GpuError::Truncated { steps, expected, .. }) => {
+                assert!(steps < expected);
+                eprintln!("driver bound hit: {steps} of {expected} steps (lavapipe)");
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn gpu_rk4_cases_match_the_cpu_reference() {
+        let Some(ctx) = super::context() else { return };
+        let cs = cases();
+        // Batches must share the input shape: square and trapezoid separately, and the law kind.
+        for (shape, law) in [(WaveKind::Square, false), (WaveKind::Square, true), (WaveKind::Trapezoid, false), (WaveKind::Trapezoid, true)] {
+            let batch: Vec<Case> = cs.iter().filter(|c| c.robot.input.kind == shape && matches!(c.robot.flow, FlowLaw::Piecewise { .. }) == law).cloned().collect();
+            if batch.is_empty() {
+                continue;
+            }
+            for f64_ in [true, false] {
+                if f64_ && !ctx.f64 {
+                    continue;
+                }
+                let gpu = ctx.run_rk4(&batch, f64_).unwrap();
+                for (c, g) in batch.iter().zip(&gpu) {
+                    let cpu = run_case(&c.robot, &c.events, &c.solver, if f64_ { Precision::F64 } else { Precision::F32 });
+                    assert_eq!(g.status, cpu.status, "{:?} {}: {} vs {}", shape, f64_, g.message, cpu.message);
+                    assert_eq!(g.cycles, cpu.cycles);
+                    assert_eq!(g.stats.steps, cpu.stats.steps);
+                    let (tj, tt) = if f64_ { (1e-12, 1e-10) } else { (1e-4, 1e-4) };
+                    if g.j_vol.is_finite() || cpu.j_vol.is_finite() {
+                        assert!((g.j_vol - cpu.j_vol).abs() <= tj, "{shape:?} f64={f64_}: J gpu {} cpu {}", g.j_vol, cpu.j_vol);
+                    }
+                    for (a, b) in [(g.t_b, cpu.t_b), (g.t_c, cpu.t_c), (g.t_e, cpu.t_e), (g.t_f, cpu.t_f)] {
+                        assert_eq!(a.is_some(), b.is_some(), "event presence differs");
+                        if let (Some(a), Some(b)) = (a, b) {
+                            assert!((a - b).abs() <= tt, "{shape:?} f64={f64_}: event {a} vs {b}");
+                        }
+                    }
+                }
             }
         }
     }

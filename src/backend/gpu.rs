@@ -53,6 +53,11 @@ pub fn list_adapters() -> Vec<AdapterReport> {
         .collect()
 }
 
+/// A kernel's WGSL with the shared model functions (shaders/robot_common.wgsl) appended.
+fn kernel_source(kernel: &str) -> String {
+    format!("{kernel}\n{}", include_str!("../../shaders/robot_common.wgsl"))
+}
+
 /// GPU failures, as values (never panics).
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -68,6 +73,20 @@ pub enum GpuError {
     /// Shader or pipeline validation failed.
     #[error("GPU validation error: {0}")]
     Validation(String),
+    /// The driver cut a shader loop short (lavapipe bounds every loop to 65,535 iterations);
+    /// detected from the step count, never returned as a result.
+    #[error("case {case}: the GPU driver stopped the integration early ({steps} steps, {expected} expected); long cases need time-sliced dispatches (issue 3)")]
+    Truncated {
+        /// Case index in the batch.
+        case: usize,
+        /// Steps the kernel reports.
+        steps: u64,
+        /// Steps the completed cycles must have taken.
+        expected: u64,
+    },
+    /// The cases cannot run on the GPU (yet).
+    #[error("not supported on the GPU: {0}")]
+    Unsupported(String),
     /// Mapping the result buffer failed.
     #[error("GPU readback failed: {0}")]
     Readback(String),
@@ -104,17 +123,9 @@ impl GpuContext {
         Ok(GpuContext { device, queue, adapter: name, f64 })
     }
 
-    /// f(x) of the robot for every state in `states` (N values each, scaled as the model's
-    /// x = V - 1), in f32 or f64 on the GPU.
-    pub fn robot_rhs(&self, params: &[f64], n: usize, order: usize, law: u8, states: &[f64], f64_: bool) -> Result<Vec<f64>, GpuError> {
-        if f64_ && !self.f64 {
-            return Err(GpuError::NoF64(self.adapter.clone()));
-        }
-        let src = include_str!("../../shaders/robot_rhs.wgsl")
-            .replace("REAL", if f64_ { "f64" } else { "f32" })
-            .replace("N_SEG", &n.to_string())
-            .replace("ORDER", &order.to_string())
-            .replace("LAW", &law.to_string());
+    /// Run one compute kernel `src` (entry `main`, bindings: read-only inputs, then one
+    /// read-write output of `out_len` values) over `items` invocations; returns the output.
+    fn run_kernel(&self, src: String, inputs: &[Vec<f64>], out_len: usize, items: u32, f64_: bool) -> Result<Vec<f64>, GpuError> {
         let bytes = |v: &[f64]| -> Vec<u8> {
             if f64_ {
                 bytemuck::cast_slice(v).to_vec()
@@ -125,12 +136,9 @@ impl GpuContext {
         };
         let dev = &self.device;
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("robot_rhs"),
-            source: wgpu::ShaderSource::Wgsl(src.into()),
-        });
+        let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor { label: None, source: wgpu::ShaderSource::Wgsl(src.into()) });
         let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("robot_rhs"),
+            label: None,
             layout: None,
             module: &module,
             entry_point: Some("main"),
@@ -141,22 +149,18 @@ impl GpuContext {
             return Err(GpuError::Validation(e.to_string()));
         }
         use wgpu::util::DeviceExt;
-        let pbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes(params), usage: wgpu::BufferUsages::STORAGE });
-        let sbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes(states), usage: wgpu::BufferUsages::STORAGE });
-        let size = (states.len() * if f64_ { 8 } else { 4 }) as u64;
+        let in_bufs: Vec<wgpu::Buffer> = inputs
+            .iter()
+            .map(|v| dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes(v), usage: wgpu::BufferUsages::STORAGE }))
+            .collect();
+        let size = (out_len * if f64_ { 8 } else { 4 }) as u64;
         let obuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let rbuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let layout = pipeline.get_bind_group_layout(0);
-        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: pbuf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: sbuf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: obuf.as_entire_binding() },
-            ],
-        });
-        let items = (states.len() / n) as u32;
+        let mut entries: Vec<wgpu::BindGroupEntry> =
+            in_bufs.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+        entries.push(wgpu::BindGroupEntry { binding: in_bufs.len() as u32, resource: obuf.as_entire_binding() });
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
@@ -174,11 +178,158 @@ impl GpuContext {
         dev.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).map_err(|e| GpuError::Readback(e.to_string()))?;
         rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
         let view = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?;
-        let out: Vec<f64> = if f64_ {
+        Ok(if f64_ {
             bytemuck::cast_slice::<u8, f64>(&view).to_vec()
         } else {
             bytemuck::cast_slice::<u8, f32>(&view).iter().map(|x| *x as f64).collect()
-        };
-        Ok(out)
+        })
+    }
+
+    /// Whole cases with fixed-step RK4 (shaders/robot_rk4.wgsl), one invocation per case.
+    /// All cases must share the segment count, polynomial order, flow law kind, input shape
+    /// (linear pieces: square or trapezoid), event roles and min_cycles; steady-state mode runs
+    /// without Anderson acceleration (use `accelerate = false` on the CPU to compare).
+    pub fn run_rk4(&self, cases: &[crate::scene::Case], f64_: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
+        use crate::method::Method;
+        use crate::sim::{outcome_from, CycleRecord, Status};
+        if f64_ && !self.f64 {
+            return Err(GpuError::NoF64(self.adapter.clone()));
+        }
+        let Some(first) = cases.first() else { return Ok(vec![]) };
+        let n = first.robot.n();
+        let spans0 = first.robot.input.spans();
+        let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
+        let mut flat = vec![];
+        let mut shape = None;
+        for c in cases {
+            let Method::Rk4 { dt } = c.solver.method else {
+                return Err(GpuError::Unsupported(format!("method {}: only rk4 runs on the GPU so far", c.solver.method.name())));
+            };
+            let spans = c.robot.input.spans();
+            let mut pieces = vec![];
+            let mut head = None;
+            for sp in &spans {
+                let (v, order, law, kind) = crate::model::robot::gpu_params_on(&c.robot, sp);
+                if kind != 0 {
+                    return Err(GpuError::Unsupported("sine inputs (transcendentals in f64 shaders)".into()));
+                }
+                let len = v.len();
+                if head.is_none() {
+                    head = Some((v[..len - 2].to_vec(), order, law));
+                }
+                pieces.extend([sp.t1 - sp.t0, v[len - 2], v[len - 1], if sp.window == crate::model::Window::Inflate { 0.0 } else { 1.0 }]);
+            }
+            let (hv, order, law) = head.unwrap();
+            let key = (c.robot.n(), order, law, spans.len(), c.events.front, c.events.extender, c.events.rear, c.solver.min_cycles);
+            if *shape.get_or_insert(key) != key {
+                return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
+            }
+            flat.extend(hv);
+            flat.extend([
+                dt,
+                c.solver.cycles.unwrap_or(0) as f64,
+                c.solver.steady_tol.max(64.0 * u),
+                c.solver.max_cycles.max(1) as f64,
+                c.solver.max_steps as f64,
+                c.events.anchor - 1.0,
+                c.events.contact - 1.0,
+            ]);
+            flat.extend(pieces);
+        }
+        let (n_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
+        debug_assert_eq!(n_, n);
+        let _ = spans0;
+        let real = if f64_ { "f64" } else { "f32" };
+        let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
+        let tab = crate::method::tableau::RK4;
+        let src = kernel_source(include_str!("../../shaders/robot_rk4.wgsl"))
+            .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
+            .replace("REAL", real)
+            .replace("N_SEG", &n.to_string())
+            .replace("N_PIECES", &np.to_string())
+            .replace("ORDER", &order.to_string())
+            .replace("LAWu", &format!("{law}u"))
+            .replace("FRONTu", &format!("{front}u"))
+            .replace("EXTu", &format!("{ext}u"))
+            .replace("REARu", &format!("{rear}u"))
+            .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
+            .replace("ROOT_TOL", &lit(4.0 * u))
+            .replace("RK_A21", &lit(tab.a[1][0]))
+            .replace("RK_A32", &lit(tab.a[2][1]))
+            .replace("RK_A43", &lit(tab.a[3][2]))
+            .replace("RK_C2", &lit(tab.c[1]))
+            .replace("RK_C3", &lit(tab.c[2]))
+            .replace("RK_C4", &lit(tab.c[3]))
+            .replace("RK_B1", &lit(tab.b[0]))
+            .replace("RK_B2", &lit(tab.b[1]))
+            .replace("RK_B3", &lit(tab.b[2]))
+            .replace("RK_B4", &lit(tab.b[3]));
+        let out_stride = 8 + 2 * n + 4;
+        let out = self.run_kernel(src, &[flat], out_stride * cases.len(), cases.len() as u32, f64_)?;
+        // Fixed steps: a cycle has a known number of steps; a mismatch means the driver cut a
+        // loop short, and the result is refused rather than returned.
+        for (k, (c, o)) in cases.iter().zip(out.chunks(out_stride)).enumerate() {
+            let code = o[9 + 2 * n] as u32;
+            if code == 0 || code == 2 {
+                let Method::Rk4 { dt } = c.solver.method else { unreachable!() };
+                let per_cycle: u64 = c
+                    .robot
+                    .input
+                    .spans()
+                    .iter()
+                    .map(|sp| {
+                        let len = sp.t1 - sp.t0;
+                        if f64_ {
+                            (len / dt - 1e-9).ceil().max(1.0) as u64
+                        } else {
+                            ((len as f32) / (dt as f32) - 1e-9f32).ceil().max(1.0) as u64
+                        }
+                    })
+                    .sum();
+                let expected = per_cycle * o[8 + 2 * n] as u64;
+                let steps = o[11 + 2 * n] as u64;
+                if steps != expected {
+                    return Err(GpuError::Truncated { case: k, steps, expected });
+                }
+            }
+        }
+        Ok(cases
+            .iter()
+            .zip(out.chunks(out_stride))
+            .map(|(c, o)| {
+                let ev = |k: usize| if o[2 * k] >= 0.0 { Some((o[2 * k], o[2 * k + 1])) } else { None };
+                let rec = CycleRecord { events: [ev(0), ev(1), ev(2), ev(3)], x_min: o[8..8 + n].to_vec(), x_max: o[8 + n..8 + 2 * n].to_vec() };
+                let cycles = o[8 + 2 * n] as u32;
+                let code = o[9 + 2 * n] as u32;
+                let stats = crate::method::Stats { steps: o[11 + 2 * n] as u64, ..Default::default() };
+                match code {
+                    0 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok, String::new(), o[10 + 2 * n]),
+                    2 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::NoSteadyState,
+                        format!("cycle cap {} reached; last cycle changed the state by {:.3e}", c.solver.max_cycles, o[10 + 2 * n]), o[10 + 2 * n]),
+                    _ => {
+                        let status = if code == 3 { Status::MaxSteps } else { Status::NonFinite };
+                        let mut x = crate::sim::Outcome::invalid(n, format!("integration failed in cycle {cycles} on the GPU ({})", status.as_str()));
+                        x.status = status;
+                        x.cycles = cycles;
+                        x.stats = stats;
+                        x
+                    }
+                }
+            })
+            .collect())
+    }
+
+    /// f(x) of the robot for every state in `states` (N values each, scaled as the model's
+    /// x = V - 1), in f32 or f64 on the GPU.
+    pub fn robot_rhs(&self, params: &[f64], n: usize, order: usize, law: u8, states: &[f64], f64_: bool) -> Result<Vec<f64>, GpuError> {
+        if f64_ && !self.f64 {
+            return Err(GpuError::NoF64(self.adapter.clone()));
+        }
+        let src = kernel_source(include_str!("../../shaders/robot_rhs.wgsl"))
+            .replace("REAL", if f64_ { "f64" } else { "f32" })
+            .replace("N_SEG", &n.to_string())
+            .replace("ORDER", &order.to_string())
+            .replace("LAWu", &format!("{law}u"));
+        self.run_kernel(src, &[params.to_vec(), states.to_vec()], states.len(), (states.len() / n) as u32, f64_)
     }
 }

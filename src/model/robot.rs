@@ -306,7 +306,13 @@ impl<T: Real, const N: usize> Robot<T, N> {
         v.push(self.pt.f64());
         v.push(self.inv_sqrt_pt.f64());
         v.push(self.u(T::zero()).f64());
+        v.push(self.piece.du(T::zero()).f64());
         (v, self.order, self.law)
+    }
+
+    /// Kind of the current input piece (0 linear, 1 sine).
+    pub fn piece_kind(&self) -> u8 {
+        self.piece.kind
     }
 
     /// Input pressure in Pa at t.
@@ -379,6 +385,28 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
             f[0] = self.a[0] * self.dphi(self.u(t) - p0) * du;
         }
         f
+    }
+}
+
+/// [`Robot::gpu_params`] for a runtime segment count, on one input piece; also returns the
+/// piece kind.
+pub fn gpu_params_on(p: &RobotParams, span: &Span) -> (Vec<f64>, usize, u8, u8) {
+    macro_rules! on {
+        ($n:literal) => {{
+            let r = Robot::<f64, $n>::new(p).on(span);
+            let (v, o, l) = r.gpu_params();
+            (v, o, l, r.piece_kind())
+        }};
+    }
+    match p.n() {
+        1 => on!(1),
+        2 => on!(2),
+        3 => on!(3),
+        4 => on!(4),
+        5 => on!(5),
+        6 => on!(6),
+        7 => on!(7),
+        _ => on!(8),
     }
 }
 

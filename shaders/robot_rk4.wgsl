@@ -1,0 +1,252 @@
+// Fixed-step RK4 integration of whole robot cases (seed 000 eq. 21), one invocation per case,
+// state in registers: cycles of smooth input pieces (steps land on every input edge), cubic
+// Hermite dense output, events located by Anderson-Bjorck regula falsi, range of each volume,
+// steady-state residual. The same algorithm, step for step, as the CPU reference
+// (method::explicit::fixed_step + sim::run_n with accelerate = false); src/backend/gpu.rs
+// specialises it by text substitution: REAL, N_SEG, ORDER, LAW, N_PIECES, FRONT, EXT, REAR,
+// and RK4 weights from method::tableau::RK4. Only + - * / sqrt are used.
+//
+// Per-case input (array<REAL>, stride IN_STRIDE):
+//   a[N], b[N], c[N*ORDER], pt, 1/sqrt(pt), dt, cycles (0 = steady), steady_tol, max_cycles,
+//   max_steps, x_anchor, x_contact, then per piece: length, u0, slope, window (0 inflate).
+// Per-case output (array<REAL>, stride OUT_STRIDE):
+//   t_b, x_b, t_c, x_c, t_e, x_e, t_f, x_f (t < 0: not found), x_min[N], x_max[N],
+//   cycles, status (0 ok/steady, 2 no steady state, 3 max steps, 5 non-finite), residual, steps.
+
+@group(0) @binding(0) var<storage, read> cases: array<REAL>;
+@group(0) @binding(1) var<storage, read_write> outs: array<REAL>;
+
+const N: u32 = N_SEGu;
+const NC: u32 = ORDERu;
+const NP: u32 = N_PIECESu;
+const IN_STRIDE: u32 = 2u * N + N * NC + 9u + 4u * NP;
+const OUT_STRIDE: u32 = 8u + 2u * N + 4u;
+const P_PT: u32 = 2u * N + N * NC;
+
+var<private> base: u32;
+
+fn prm(k: u32) -> REAL {
+    return cases[base + k];
+}
+
+
+fn rhs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    var q: array<REAL, N_SEG>;
+    var up = u;
+    for (var i = 0u; i < N; i = i + 1u) {
+        let p = pressure(i, y[i]);
+        q[i] = phi(up - p);
+        up = p;
+    }
+    var f: array<REAL, N_SEG>;
+    for (var i = 0u; i < N; i = i + 1u) {
+        var v = prm(i) * q[i];
+        if (i + 1u < N) {
+            v = v - prm(N + i) * q[i + 1u];
+        }
+        f[i] = v;
+    }
+    return f;
+}
+
+fn is_finite(x: REAL) -> bool {
+    // Implementations may assume no NaN/Inf, so test by magnitude, written so NaN fails too.
+    return abs(x) <= REAL(MAX_REAL);
+}
+
+// Hermite interpolant of component i at theta: r0 + th (r1 + (1-th)(r2 + th r3)).
+fn herm(r0: REAL, r1: REAL, r2: REAL, r3: REAL, th: REAL) -> REAL {
+    return r0 + th * (r1 + (REAL(1.0) - th) * (r2 + th * r3));
+}
+
+// First crossing in (0, 1] of the interpolant through `level` in direction `dir`; < 0: none.
+fn crossing(r0: REAL, r1: REAL, r2: REAL, r3: REAL, level: REAL, dir: REAL) -> REAL {
+    var a = REAL(0.0);
+    var b = REAL(1.0);
+    var ga = dir * (herm(r0, r1, r2, r3, a) - level);
+    var gb = dir * (herm(r0, r1, r2, r3, b) - level);
+    if (!(ga < REAL(0.0) && gb >= REAL(0.0))) {
+        return REAL(-1.0);
+    }
+    if (gb == REAL(0.0)) {
+        return b;
+    }
+    let tol = REAL(ROOT_TOL);
+    for (var it = 0; it < 100; it = it + 1) {
+        var m = (a * gb - b * ga) / (gb - ga);
+        if (!(m > a && m < b)) {
+            m = (a + b) * REAL(0.5);
+        }
+        let gm = dir * (herm(r0, r1, r2, r3, m) - level);
+        if (gm == REAL(0.0)) {
+            return m;
+        }
+        if (gm < REAL(0.0)) {
+            let k = REAL(1.0) - gm / ga;
+            gb = select(gb * REAL(0.5), gb * k, k > REAL(0.0));
+            a = m;
+            ga = gm;
+        } else {
+            let k = REAL(1.0) - gm / gb;
+            ga = select(ga * REAL(0.5), ga * k, k > REAL(0.0));
+            b = m;
+            gb = gm;
+        }
+        if (b - a <= tol * (REAL(1.0) + b)) {
+            break;
+        }
+    }
+    return b;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    if (k >= arrayLength(&cases) / IN_STRIDE) {
+        return;
+    }
+    base = k * IN_STRIDE;
+    let ob = k * OUT_STRIDE;
+    let pc = P_PT + 2u;
+    let dt = prm(pc);
+    let fixed_cycles = u32(prm(pc + 1u));
+    let steady_tol = prm(pc + 2u);
+    let max_cycles = u32(prm(pc + 3u));
+    let max_steps = prm(pc + 4u);
+    let xa = prm(pc + 5u);
+    let xc = prm(pc + 6u);
+    let pp = pc + 7u;
+    var y: array<REAL, N_SEG>;
+    for (var i = 0u; i < N; i = i + 1u) {
+        y[i] = REAL(0.0);
+    }
+    var steps = REAL(0.0);
+    var status = 2.0;
+    var cycles_done = 0u;
+    var residual = REAL(0.0);
+    var ev: array<REAL, 8>;
+    var xmin: array<REAL, N_SEG>;
+    var xmax: array<REAL, N_SEG>;
+    let ncyc = select(max_cycles, fixed_cycles, fixed_cycles > 0u);
+    for (var cyc = 1u; cyc <= ncyc; cyc = cyc + 1u) {
+        let ys = y;
+        for (var e = 0u; e < 8u; e = e + 1u) {
+            ev[e] = REAL(-1.0);
+        }
+        xmin = y;
+        xmax = y;
+        var t_off = REAL(0.0);
+        var failed = false;
+        for (var pi = 0u; pi < NP; pi = pi + 1u) {
+            let len = prm(pp + 4u * pi);
+            let u0 = prm(pp + 4u * pi + 1u);
+            let slope = prm(pp + 4u * pi + 2u);
+            let inflate = prm(pp + 4u * pi + 3u) == REAL(0.0);
+            let nn = max(ceil(len / dt - REAL(1e-9)), REAL(1.0));
+            if (steps + nn > max_steps) {
+                status = 3.0;
+                failed = true;
+                break;
+            }
+            var f0 = rhs(u0, y);
+            var ta = REAL(0.0);
+            let ns = u32(nn);
+            for (var s = 0u; s < ns; s = s + 1u) {
+                var tb = len * (REAL(s + 1u) / nn);
+                if (s + 1u == ns) {
+                    tb = len;
+                }
+                let h = tb - ta;
+                // RK4 stages.
+                let k1 = f0;
+                var yt: array<REAL, N_SEG>;
+                for (var i = 0u; i < N; i = i + 1u) { yt[i] = y[i] + (REAL(RK_A21) * h) * k1[i]; }
+                let k2 = rhs(u0 + slope * (ta + REAL(RK_C2) * h), yt);
+                for (var i = 0u; i < N; i = i + 1u) { yt[i] = y[i] + (REAL(RK_A32) * h) * k2[i]; }
+                let k3 = rhs(u0 + slope * (ta + REAL(RK_C3) * h), yt);
+                for (var i = 0u; i < N; i = i + 1u) { yt[i] = y[i] + (REAL(RK_A43) * h) * k3[i]; }
+                let k4 = rhs(u0 + slope * (ta + REAL(RK_C4) * h), yt);
+                var y1: array<REAL, N_SEG>;
+                for (var i = 0u; i < N; i = i + 1u) {
+                    var v = y[i];
+                    v = v + (REAL(RK_B1) * h) * k1[i];
+                    v = v + (REAL(RK_B2) * h) * k2[i];
+                    v = v + (REAL(RK_B3) * h) * k3[i];
+                    v = v + (REAL(RK_B4) * h) * k4[i];
+                    y1[i] = v;
+                }
+                let f1 = rhs(u0 + slope * tb, y1);
+                steps = steps + REAL(1.0);
+                var fin = true;
+                for (var i = 0u; i < N; i = i + 1u) {
+                    fin = fin && is_finite(y1[i]) && is_finite(f1[i]);
+                }
+                if (!fin) {
+                    status = 5.0;
+                    failed = true;
+                    break;
+                }
+                for (var i = 0u; i < N; i = i + 1u) {
+                    xmin[i] = min(xmin[i], y1[i]);
+                    xmax[i] = max(xmax[i], y1[i]);
+                }
+                // Events on the Hermite interpolant of this step.
+                for (var e = 0u; e < 4u; e = e + 1u) {
+                    let in_win = (e < 2u) == inflate;
+                    if (!in_win || ev[2u * e] >= REAL(0.0)) {
+                        continue;
+                    }
+                    var comp = FRONTu;
+                    var level = xa;
+                    var dir = REAL(1.0);
+                    if (e == 1u) { comp = REARu; level = xc; }
+                    if (e == 2u) { comp = FRONTu; level = xc; dir = REAL(-1.0); }
+                    if (e == 3u) { comp = REARu; level = xa; dir = REAL(-1.0); }
+                    let d = y1[comp] - y[comp];
+                    let r2 = h * f0[comp] - d;
+                    let r3 = d - h * f1[comp] - r2;
+                    let th = crossing(y[comp], d, r2, r3, level, dir);
+                    if (th >= REAL(0.0)) {
+                        let de = y1[EXTu] - y[EXTu];
+                        let e2 = h * f0[EXTu] - de;
+                        let e3 = de - h * f1[EXTu] - e2;
+                        ev[2u * e] = t_off + (ta + th * h);
+                        ev[2u * e + 1u] = herm(y[EXTu], de, e2, e3, th);
+                    }
+                }
+                y = y1;
+                f0 = f1;
+                ta = tb;
+            }
+            if (failed) {
+                break;
+            }
+            t_off = t_off + len;
+        }
+        cycles_done = cyc;
+        if (failed) {
+            break;
+        }
+        residual = REAL(0.0);
+        for (var i = 0u; i < N; i = i + 1u) {
+            residual = max(residual, abs(y[i] - ys[i]));
+        }
+        if (fixed_cycles > 0u) {
+            if (cyc == fixed_cycles) { status = 0.0; break; }
+        } else if (cyc >= MIN_CYCLESu && residual <= steady_tol) {
+            status = 0.0;
+            break;
+        }
+    }
+    for (var e = 0u; e < 8u; e = e + 1u) {
+        outs[ob + e] = ev[e];
+    }
+    for (var i = 0u; i < N; i = i + 1u) {
+        outs[ob + 8u + i] = xmin[i];
+        outs[ob + 8u + N + i] = xmax[i];
+    }
+    outs[ob + 8u + 2u * N] = REAL(cycles_done);
+    outs[ob + 9u + 2u * N] = REAL(status);
+    outs[ob + 10u + 2u * N] = residual;
+    outs[ob + 11u + 2u * N] = steps;
+}
