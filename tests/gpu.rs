@@ -126,8 +126,9 @@ mod rk4_cases {
                 Waveform { kind: WaveKind::Trapezoid, low: 0.0, high: amp, period, duty: 0.5, rise: 0.05 * period }
             };
             p.flow = if k % 4 == 1 { FlowLaw::Piecewise { p_t: 200.0 } } else { FlowLaw::Sqrt };
-            // 400 steps a cycle keeps every case under lavapipe's loop bound (see the next test).
-            let mut solver = super::common::solver(Method::Rk4 { dt: period / 400.0 });
+            // 3,000 steps a cycle: most cases need more steps than one dispatch takes, so the
+            // time slicing is exercised.
+            let mut solver = super::common::solver(Method::Rk4 { dt: period / 3000.0 });
             solver.accelerate = false;
             solver.max_cycles = 12;
             solver.steady_tol = 1e-8;
@@ -138,25 +139,17 @@ mod rk4_cases {
     }
 
     #[test]
-    fn a_case_the_driver_cuts_short_is_refused_not_returned() {
+    fn a_long_case_runs_to_the_end_across_dispatches() {
         let Some(ctx) = super::context() else { return };
-        // 3 cycles of 8,000 steps: more than lavapipe lets one shader loop run.
+        // 3 cycles of 8,000 steps: more than lavapipe lets one invocation run, and 12 dispatches.
         let mut c = cases().remove(0);
         c.solver.method = Method::Rk4 { dt: c.robot.input.period / 8000.0 };
         c.solver.cycles = Some(3);
         let cpu = run_case(&c.robot, &c.events, &c.solver, Precision::F64);
-        match ctx.run_rk4(std::slice::from_ref(&c), true) {
-            Ok(g) => {
-                // A driver without the bound (a real GPU) must give the CPU's answer.
-                assert_eq!(g[0].stats.steps, cpu.stats.steps);
-                assert!((g[0].j_vol - cpu.j_vol).abs() < 1e-12);
-            }
-            Err(softsweep::backend::gpu::GpuError::Truncated { steps, expected, .. }) => {
-                assert!(steps < expected);
-                eprintln!("driver bound hit: {steps} of {expected} steps (lavapipe)");
-            }
-            Err(e) => panic!("{e}"),
-        }
+        let g = ctx.run_rk4(std::slice::from_ref(&c), true).unwrap();
+        assert_eq!(g[0].stats.steps, cpu.stats.steps);
+        assert_eq!(g[0].status, cpu.status);
+        assert!((g[0].j_vol - cpu.j_vol).abs() < 1e-12, "{} vs {}", g[0].j_vol, cpu.j_vol);
     }
 
     #[test]

@@ -53,6 +53,20 @@ pub fn list_adapters() -> Vec<AdapterReport> {
         .collect()
 }
 
+/// Steps per case and dispatch of the time-sliced integrator kernels: small enough for
+/// lavapipe's loop bound (~5,900 RK4 steps per invocation) and for desktop watchdogs.
+pub const STEP_BUDGET: u32 = 2048;
+
+/// Values as the kernel's REAL (f64 or f32) bytes.
+fn to_bytes(v: &[f64], f64_: bool) -> Vec<u8> {
+    if f64_ {
+        bytemuck::cast_slice(v).to_vec()
+    } else {
+        let f: Vec<f32> = v.iter().map(|x| *x as f32).collect();
+        bytemuck::cast_slice(&f).to_vec()
+    }
+}
+
 /// A kernel's WGSL with the shared model functions (shaders/robot_common.wgsl) appended.
 fn kernel_source(kernel: &str) -> String {
     format!("{kernel}\n{}", include_str!("../../shaders/robot_common.wgsl"))
@@ -123,17 +137,8 @@ impl GpuContext {
         Ok(GpuContext { device, queue, adapter: name, f64 })
     }
 
-    /// Run one compute kernel `src` (entry `main`, bindings: read-only inputs, then one
-    /// read-write output of `out_len` values) over `items` invocations; returns the output.
-    fn run_kernel(&self, src: String, inputs: &[Vec<f64>], out_len: usize, items: u32, f64_: bool) -> Result<Vec<f64>, GpuError> {
-        let bytes = |v: &[f64]| -> Vec<u8> {
-            if f64_ {
-                bytemuck::cast_slice(v).to_vec()
-            } else {
-                let f: Vec<f32> = v.iter().map(|x| *x as f32).collect();
-                bytemuck::cast_slice(&f).to_vec()
-            }
-        };
+    /// Compile a compute pipeline (entry `main`), turning validation errors into values.
+    fn pipeline(&self, src: String) -> Result<wgpu::ComputePipeline, GpuError> {
         let dev = &self.device;
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor { label: None, source: wgpu::ShaderSource::Wgsl(src.into()) });
@@ -145,9 +150,40 @@ impl GpuContext {
             compilation_options: Default::default(),
             cache: None,
         });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Validation(e.to_string()));
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(GpuError::Validation(e.to_string())),
+            None => Ok(pipeline),
         }
+    }
+
+    /// The one readback helper: map a MAP_READ buffer after the queued work and return its
+    /// values as f64.
+    fn read_back(&self, b: &wgpu::Buffer, f64_: bool) -> Result<Vec<f64>, GpuError> {
+        let slice = b.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).map_err(|e| GpuError::Readback(e.to_string()))?;
+        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
+        let out = {
+            let view = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?;
+            if f64_ {
+                bytemuck::cast_slice::<u8, f64>(&view).to_vec()
+            } else {
+                bytemuck::cast_slice::<u8, f32>(&view).iter().map(|x| *x as f64).collect()
+            }
+        };
+        b.unmap();
+        Ok(out)
+    }
+
+    /// Run one compute kernel `src` (entry `main`, bindings: read-only inputs, then one
+    /// read-write output of `out_len` values) over `items` invocations; returns the output.
+    fn run_kernel(&self, src: String, inputs: &[Vec<f64>], out_len: usize, items: u32, f64_: bool) -> Result<Vec<f64>, GpuError> {
+        let bytes = |v: &[f64]| to_bytes(v, f64_);
+        let dev = &self.device;
+        let pipeline = self.pipeline(src)?;
         use wgpu::util::DeviceExt;
         let in_bufs: Vec<wgpu::Buffer> = inputs
             .iter()
@@ -170,22 +206,83 @@ impl GpuContext {
         }
         enc.copy_buffer_to_buffer(&obuf, 0, &rbuf, 0, size);
         self.queue.submit([enc.finish()]);
-        let slice = rbuf.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).map_err(|e| GpuError::Readback(e.to_string()))?;
-        rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
-        let view = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?;
-        Ok(if f64_ {
-            bytemuck::cast_slice::<u8, f64>(&view).to_vec()
-        } else {
-            bytemuck::cast_slice::<u8, f32>(&view).iter().map(|x| *x as f64).collect()
-        })
+        self.read_back(&rbuf, f64_)
     }
 
-    /// Whole cases with fixed-step RK4 (shaders/robot_rk4.wgsl), one invocation per case.
+    /// Run a time-sliced kernel: bindings 0 = inputs (read), 1 = outputs (`out_len` values),
+    /// 2 = per-case state (`state`, stride `st_stride`, status at `status_at`: < 0 while
+    /// running). Dispatches until every case has finished, reading the statuses back after
+    /// every `per_check` dispatches; at most `max_dispatches`.
+    #[allow(clippy::too_many_arguments)]
+    fn run_sliced(
+        &self,
+        src: String,
+        input: &[f64],
+        state: &[f64],
+        st_stride: usize,
+        status_at: usize,
+        out_len: usize,
+        items: u32,
+        f64_: bool,
+        max_dispatches: u64,
+    ) -> Result<Vec<f64>, GpuError> {
+        let w = if f64_ { 8 } else { 4 };
+        let bytes = |v: &[f64]| to_bytes(v, f64_);
+        let read = |b: &wgpu::Buffer| self.read_back(b, f64_);
+        let dev = &self.device;
+        let pipeline = self.pipeline(src)?;
+        use wgpu::util::DeviceExt;
+        let ibuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes(input), usage: wgpu::BufferUsages::STORAGE });
+        let osize = (out_len * w) as u64;
+        let ssize = (state.len() * w) as u64;
+        let obuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: osize, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let sbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: &bytes(state),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        let oread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: osize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let sread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: ssize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let layout = pipeline.get_bind_group_layout(0);
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: ibuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: obuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: sbuf.as_entire_binding() },
+            ],
+        });
+        let per_check = 4u64;
+        let mut dispatched = 0u64;
+        loop {
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+            for _ in 0..per_check {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(items.div_ceil(64), 1, 1);
+            }
+            dispatched += per_check;
+            enc.copy_buffer_to_buffer(&sbuf, 0, &sread, 0, ssize);
+            self.queue.submit([enc.finish()]);
+            let st = read(&sread)?;
+            let running = st.chunks(st_stride).filter(|c| c[status_at] < 0.0).count();
+            if running == 0 {
+                break;
+            }
+            if dispatched >= max_dispatches {
+                return Err(GpuError::Readback(format!("{running} cases still running after {dispatched} dispatches")));
+            }
+        }
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        enc.copy_buffer_to_buffer(&obuf, 0, &oread, 0, osize);
+        self.queue.submit([enc.finish()]);
+        read(&oread)
+    }
+
+    /// Whole cases with fixed-step RK4 (shaders/robot_rk4.wgsl), one invocation per case,
+    /// time-sliced: each dispatch advances every case by at most [`STEP_BUDGET`] steps.
     /// All cases must share the segment count, polynomial order, flow law kind, input shape
     /// (linear pieces: square or trapezoid), event roles and min_cycles; steady-state mode runs
     /// without Anderson acceleration (use `accelerate = false` on the CPU to compare).
@@ -253,6 +350,7 @@ impl GpuContext {
             .replace("EXTu", &format!("{ext}u"))
             .replace("REARu", &format!("{rear}u"))
             .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
+            .replace("STEP_BUDGETu", &format!("{STEP_BUDGET}u"))
             .replace("ROOT_TOL", &lit(4.0 * u))
             .replace("RK_A21", &lit(tab.a[1][0]))
             .replace("RK_A32", &lit(tab.a[2][1]))
@@ -265,7 +363,24 @@ impl GpuContext {
             .replace("RK_B3", &lit(tab.b[2]))
             .replace("RK_B4", &lit(tab.b[3]));
         let out_stride = 8 + 2 * n + 4;
-        let out = self.run_kernel(src, &[flat], out_stride * cases.len(), cases.len() as u32, f64_)?;
+        // Initial state: at rest, cycle 1, piece 0, step 0, running; events not found.
+        let st_stride = 5 * n + 16;
+        let mut state = vec![0.0; st_stride * cases.len()];
+        let mut most_steps = 0u64;
+        for (k, c) in cases.iter().enumerate() {
+            let s0 = &mut state[k * st_stride..(k + 1) * st_stride];
+            for e in 0..8 {
+                s0[5 * n + e] = -1.0;
+            }
+            s0[5 * n + 8] = 1.0;
+            s0[5 * n + 13] = -1.0;
+            let Method::Rk4 { dt } = c.solver.method else { unreachable!() };
+            let per_cycle: u64 = c.robot.input.spans().iter().map(|sp| ((sp.t1 - sp.t0) / dt).ceil().max(1.0) as u64 + 1).sum();
+            let cyc = c.solver.cycles.unwrap_or(c.solver.max_cycles).max(1) as u64;
+            most_steps = most_steps.max((per_cycle * cyc).min(c.solver.max_steps + 1));
+        }
+        let max_dispatches = most_steps / STEP_BUDGET as u64 + 8;
+        let out = self.run_sliced(src, &flat, &state, st_stride, 5 * n + 13, out_stride * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
         // Fixed steps: a cycle has a known number of steps; a mismatch means the driver cut a
         // loop short, and the result is refused rather than returned.
         for (k, (c, o)) in cases.iter().zip(out.chunks(out_stride)).enumerate() {
