@@ -56,24 +56,40 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
         scene.set_method(m)?;
     }
     scene.apply_overrides(&opt.sets)?;
-    let backend = match opt.backend {
-        BackendChoice::Cpu => "cpu",
-        BackendChoice::Auto => {
-            if !opt.quiet {
-                eprintln!("softsweep: backend auto -> cpu (the GPU backend is not built yet)");
-            }
-            "cpu"
-        }
+    // The GPU runs fixed-step RK4 so far (issue 3 adds the adaptive kernels).
+    let rk4 = scene.base.method == "rk4";
+    let gpu = match opt.backend {
+        BackendChoice::Cpu => None,
         BackendChoice::Gpu => {
-            return Err(Error::Unsupported(
-                "--backend gpu: the WGSL backend is not built yet; use --backend cpu".into(),
-            ))
+            if !rk4 {
+                return Err(Error::Unsupported(format!(
+                    "--backend gpu: method {} does not run on the GPU yet (rk4 does: --method rk4); use --backend cpu",
+                    scene.base.method
+                )));
+            }
+            Some(crate::backend::gpu::GpuContext::new().map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?)
+        }
+        BackendChoice::Auto => {
+            let ctx = if rk4 { crate::backend::gpu::GpuContext::new().ok() } else { None };
+            let ctx = ctx.filter(|c| opt.precision == Precision::F32 || c.f64);
+            if !opt.quiet {
+                match &ctx {
+                    Some(c) => eprintln!("softsweep: backend auto -> gpu ({})", c.adapter),
+                    None if !rk4 => eprintln!("softsweep: backend auto -> cpu (method {} runs on the CPU only so far)", scene.base.method),
+                    None => eprintln!("softsweep: backend auto -> cpu (no usable GPU adapter)"),
+                }
+            }
+            ctx
         }
     };
+    let backend = if gpu.is_some() { "gpu" } else { "cpu" };
     let n = scene.case_count();
     let t0 = std::time::Instant::now();
     let progress = Progress::new(n as u64, opt.quiet);
-    let outcomes = cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64));
+    let outcomes = match &gpu {
+        None => cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64)),
+        Some(ctx) => run_gpu_rk4(ctx, &scene, opt.precision == Precision::F64, &|d| progress.update(d as u64))?,
+    };
     progress.finish();
     let elapsed = t0.elapsed().as_secs_f64();
     let dir = out_dir(&scene, opt.out.as_deref());
@@ -84,7 +100,7 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
     let info = summary::RunInfo {
         backend: backend.into(),
         precision: opt.precision.as_str().into(),
-        device: cpu_name(),
+        device: gpu.as_ref().map(|g| g.adapter.clone()).unwrap_or_else(cpu_name),
         threads: rayon::current_num_threads(),
         elapsed_s: elapsed,
         files,
@@ -143,6 +159,48 @@ impl Progress {
             b.finish_and_clear();
         }
     }
+}
+
+/// A sweep with fixed-step RK4 on the GPU, in chunks of at most 100,000 cases (within the
+/// default 128 MiB storage binding and 65,535 workgroups of 64). Invalid cases get their status
+/// on the host, as on the CPU.
+fn run_gpu_rk4(
+    ctx: &crate::backend::gpu::GpuContext,
+    scene: &Scene,
+    f64_: bool,
+    progress: &dyn Fn(usize),
+) -> Result<Vec<crate::sim::Outcome>, Error> {
+    const CHUNK: usize = 100_000;
+    let n = scene.case_count();
+    let mut out: Vec<Option<crate::sim::Outcome>> = vec![None; n];
+    let mut done = 0;
+    let mut start = 0;
+    while start < n {
+        let end = (start + CHUNK).min(n);
+        let mut idx = vec![];
+        let mut cases = vec![];
+        for i in start..end {
+            let p = scene.params(i);
+            match p.validate() {
+                Err((k, m)) => out[i] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
+                Ok(()) => {
+                    let mut c = p.resolve();
+                    // No Anderson acceleration on the GPU yet: the plain cycle iteration.
+                    c.solver.accelerate = false;
+                    idx.push(i);
+                    cases.push(c);
+                }
+            }
+        }
+        let res = ctx.run_rk4(&cases, f64_).map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;
+        for (i, o) in idx.into_iter().zip(res) {
+            out[i] = Some(o);
+        }
+        done += end - start;
+        progress(done);
+        start = end;
+    }
+    Ok(out.into_iter().map(|o| o.expect("every case evaluated")).collect())
 }
 
 fn cpu_name() -> String {

@@ -187,3 +187,45 @@ mod rk4_cases {
         }
     }
 }
+
+mod cli {
+    use std::process::Command;
+
+    fn bin() -> &'static str {
+        env!("CARGO_BIN_EXE_softsweep")
+    }
+
+    #[test]
+    fn backend_gpu_runs_rk4_scenes_like_the_cpu_and_refuses_other_methods() {
+        if super::context().is_none() {
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let scene = dir.path().join("rk4.toml");
+        let text = super::common::small_scene("rk4", "").replace("[solver]\nrtol = 1e-7", "[solver]\nmethod = \"rk4\"\ndt = 2e-4\naccelerate = false");
+        std::fs::write(&scene, text).unwrap();
+        let mut res = vec![];
+        for b in ["cpu", "gpu"] {
+            let out = dir.path().join(b);
+            let r = Command::new(bin()).args(["run", scene.to_str().unwrap(), "--backend", b, "-q", "--out", out.to_str().unwrap()]).output().unwrap();
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+            let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+            assert_eq!(s["backend"], b);
+            let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
+            let h = rd.headers().unwrap().clone();
+            let (j, st) = (h.iter().position(|c| c == "j_vol").unwrap(), h.iter().position(|c| c == "status").unwrap());
+            res.push(rd.records().map(|r| { let r = r.unwrap(); (r[j].parse::<f64>().unwrap(), r[st].to_string()) }).collect::<Vec<_>>());
+        }
+        assert_eq!(res[0].len(), 6);
+        for (c, g) in res[0].iter().zip(&res[1]) {
+            assert_eq!(c.1, g.1);
+            assert!((c.0 - g.0).abs() < 1e-12, "cpu {} gpu {}", c.0, g.0);
+        }
+        // The default scene's rodas4 does not run on the GPU yet: a clear error, nothing written.
+        let out = dir.path().join("refused");
+        let r = Command::new(bin()).args(["run", "--backend", "gpu", "-q", "--out", out.to_str().unwrap()]).output().unwrap();
+        assert_eq!(r.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&r.stderr).contains("does not run on the GPU yet"));
+        assert!(!out.exists());
+    }
+}

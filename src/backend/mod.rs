@@ -1,5 +1,5 @@
-//! Backends evaluate many cases. `cpu` runs the f64/f32 reference on all cores (rayon); the
-//! WGSL backend (issue 3) will sit beside it behind the same interface.
+//! Backends evaluate many cases. `cpu` runs the f64/f32 reference on all cores (rayon); `gpu`
+//! runs the WGSL kernels through wgpu (fixed-step RK4 so far; the adaptive kernels are issue 3).
 
 pub mod cpu;
 pub mod gpu;
@@ -7,10 +7,10 @@ pub mod gpu;
 /// Which backend to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendChoice {
-    /// A GPU adapter when one exists, else the CPU.
+    /// The GPU when an adapter exists and the method runs there, else the CPU.
     Auto,
     /// The CPU reference (rayon).
     Cpu,
-    /// The WGSL kernels (not built yet).
+    /// The WGSL kernels (scenes with method rk4 so far).
     Gpu,
 }
