@@ -294,7 +294,6 @@ impl GpuContext {
         }
         let Some(first) = cases.first() else { return Ok(vec![]) };
         let n = first.robot.n();
-        let spans0 = first.robot.input.spans();
         let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
         let mut flat = vec![];
         let mut shape = None;
@@ -333,9 +332,7 @@ impl GpuContext {
             ]);
             flat.extend(pieces);
         }
-        let (n_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
-        debug_assert_eq!(n_, n);
-        let _ = spans0;
+        let (_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
         let real = if f64_ { "f64" } else { "f32" };
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
         let tab = crate::method::tableau::RK4;

@@ -245,14 +245,8 @@ impl<T: Real, const N: usize> Robot<T, N> {
     pub fn dphi(&self, d: T) -> T {
         let half = T::c(0.5);
         match self.law {
-            0 => {
-                let ad = d.abs().max(self.jac_floor);
-                if ad < self.secant_below {
-                    T::one() / ad.sqrt()
-                } else {
-                    half / ad.sqrt()
-                }
-            }
+            // The secant rule lives in one place: phi_dphi.
+            0 => self.phi_dphi(d).1,
             1 => {
                 if d.abs() >= self.pt {
                     half / d.abs().sqrt()
