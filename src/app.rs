@@ -8,10 +8,19 @@ use crate::scene::Scene;
 use crate::sim::{run_record, Precision, Record};
 use std::path::{Path, PathBuf};
 
-/// Load a scene file, or the embedded default when `path` is None.
+/// Load a robot scene file, or the embedded default when `path` is None (a FREE scene is
+/// refused with a clear error: it has no ODE to integrate).
 pub fn load_scene(path: Option<&Path>) -> Result<Scene, Error> {
     Ok(match path {
-        Some(p) => Scene::from_file(p)?,
+        Some(p) => match crate::scene::AnyScene::from_file(p)? {
+            crate::scene::AnyScene::Robot(s) => *s,
+            crate::scene::AnyScene::Free(_) => {
+                return Err(Error::Unsupported(format!(
+                    "{}: a FREE scene (model = \"free\") has no robot ODE; `softsweep run` evaluates it",
+                    p.display()
+                )))
+            }
+        },
         None => Scene::default_scene(),
     })
 }
@@ -51,7 +60,13 @@ pub struct RunReport {
 
 /// `softsweep run`: evaluate every case, write results.csv and summary.json.
 pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Error> {
-    let mut scene = load_scene(scene_path)?;
+    let mut scene = match scene_path {
+        None => Scene::default_scene(),
+        Some(p) => match crate::scene::AnyScene::from_file(p)? {
+            crate::scene::AnyScene::Robot(s) => *s,
+            crate::scene::AnyScene::Free(s) => return run_free(*s, opt),
+        },
+    };
     if let Some(m) = &opt.method {
         scene.set_method(m)?;
     }
@@ -294,4 +309,193 @@ pub fn simulate(scene_path: Option<&Path>, opt: &SimulateOptions) -> Result<(Pat
     let cv = crate::output::plot::line_plot(&plot);
     write_atomic(&dir.join("trajectory.png"), |w| cv.write_png(w))?;
     Ok((path, o))
+}
+
+/// Where a FREE sweep runs.
+pub enum FreeEngine<'a> {
+    /// The CPU reference in this precision.
+    Cpu(Precision),
+    /// The WGSL kernel (`shaders/free.wgsl`), f64 when true.
+    Gpu(&'a crate::backend::gpu::GpuContext, bool),
+}
+
+impl FreeEngine<'_> {
+    /// Rank a range of cases (k best by cost, status counts).
+    pub fn rank(
+        &self,
+        scene: &crate::scene::free::FreeScene,
+        k: usize,
+        range: std::ops::Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<cpu::free::Ranking, Error> {
+        match self {
+            FreeEngine::Cpu(Precision::F64) => Ok(cpu::free::rank::<f64>(scene, k, range, progress)),
+            FreeEngine::Cpu(Precision::F32) => Ok(cpu::free::rank::<f32>(scene, k, range, progress)),
+            FreeEngine::Gpu(ctx, f64_) => ctx.free_rank(scene, k, range, *f64_, progress).map_err(|e| Error::Unsupported(format!("--backend gpu: {e}"))),
+        }
+    }
+    /// Every output of the listed cases.
+    pub fn evaluate(&self, scene: &crate::scene::free::FreeScene, cases: &[usize]) -> Result<Vec<crate::model::free::FreeOutcome>, Error> {
+        match self {
+            FreeEngine::Cpu(Precision::F64) => Ok(cpu::free::evaluate::<f64>(scene, cases)),
+            FreeEngine::Cpu(Precision::F32) => Ok(cpu::free::evaluate::<f32>(scene, cases)),
+            FreeEngine::Gpu(ctx, f64_) => ctx.free_evaluate(scene, cases, *f64_).map_err(|e| Error::Unsupported(format!("--backend gpu: {e}"))),
+        }
+    }
+}
+
+/// Cases per block of results.csv when a FREE scene writes every case.
+const FREE_BLOCK: usize = 1 << 20;
+
+/// `softsweep run` on a FREE scene: rank every case, then evaluate the best k and the slices
+/// in full on the same backend; results.csv with every case only with `output.all = true`.
+pub fn run_free(mut scene: crate::scene::free::FreeScene, opt: &RunOptions) -> Result<RunReport, Error> {
+    use crate::output::free as fo;
+    if opt.method.is_some() {
+        return Err(Error::Override { arg: "--method".into(), message: "a FREE scene has no integrator (the kinematics are solved by Newton)".into() });
+    }
+    scene.apply_overrides(&opt.sets)?;
+    let gpu = match opt.backend {
+        BackendChoice::Cpu => None,
+        BackendChoice::Gpu => Some(crate::backend::gpu::GpuContext::new().map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?),
+        BackendChoice::Auto => {
+            let ctx = crate::backend::gpu::GpuContext::new().ok().filter(|c| opt.precision == Precision::F32 || c.f64);
+            if !opt.quiet {
+                match &ctx {
+                    Some(c) => eprintln!("softsweep: backend auto -> gpu ({})", c.adapter),
+                    None => eprintln!("softsweep: backend auto -> cpu (no usable GPU adapter)"),
+                }
+            }
+            ctx
+        }
+    };
+    let engine = match &gpu {
+        Some(c) => {
+            if opt.precision == Precision::F64 && !c.f64 {
+                return Err(Error::Unsupported(format!("--backend gpu: adapter {} has no f64 shaders; use --precision f32", c.adapter)));
+            }
+            FreeEngine::Gpu(c, opt.precision == Precision::F64)
+        }
+        None => FreeEngine::Cpu(opt.precision),
+    };
+    let n = scene.case_count();
+    let t0 = std::time::Instant::now();
+    let progress = Progress::new(n as u64, opt.quiet);
+    let mut ranking = engine.rank(&scene, scene.best, 0..n, &|d| progress.update(d as u64))?;
+    progress.finish();
+    let elapsed = t0.elapsed().as_secs_f64();
+    // Designs equal in cost to within rounding are ties (the paper's optimum is a four-fold
+    // one: alpha <-> beta and gamma -> -gamma at zero twist); which one rounding puts first
+    // depends on the backend, so ties are listed by case index and the lowest is the best.
+    let u = match opt.precision {
+        Precision::F64 => f64::EPSILON / 2.0,
+        Precision::F32 => f32::EPSILON as f64 / 2.0,
+    };
+    // Phi's entries carry an error of about 64 u (1 + |R^| + |lambda_x^| + |delta^|) (R and
+    // lambda_x are of the size of their targets near the optimum), so the cost Phi^T Phi one
+    // of 2 |Phi| e + e^2.
+    let ob = &scene.objective;
+    let e = 64.0 * u * (1.0 + ob.helix_radius.abs() + ob.lambda_x.abs() + ob.twist.abs());
+    let qn = ob.q.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let ties = ranking.best.first().map(|b| b.0).map(|c0| {
+        let tol = qn * (2.0 * (c0.abs() / qn.max(1e-300)).sqrt() * e + e * e);
+        let n_tie = ranking.best.iter().take_while(|b| b.0 <= c0 + tol).count();
+        ranking.best[..n_tie].sort_by_key(|b| b.1);
+        n_tie
+    });
+    let best_idx = ranking.best.first().map(|b| b.1);
+    let best_cases: Vec<usize> = ranking.best.iter().map(|b| b.1).collect();
+    let slices = fo::slices(&scene, best_idx);
+    // One evaluation of every case that is written in full (best k and slices).
+    let mut wanted: Vec<usize> = best_cases.clone();
+    for sl in &slices {
+        wanted.extend(&sl.cases);
+    }
+    let full = engine.evaluate(&scene, &wanted)?;
+    let (best_out, mut rest) = full.split_at(best_cases.len());
+    let dir = out_dir_named(&scene.name, scene.output.dir.as_deref(), opt.out.as_deref());
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let best: Vec<(usize, crate::model::free::FreeOutcome)> = best_cases.iter().copied().zip(best_out.iter().copied()).collect();
+    let mut files = vec![];
+    if scene.best > 0 {
+        files.push(fo::write_best(&dir, &scene, &best)?);
+    }
+    for sl in &slices {
+        let (mine, r) = rest.split_at(sl.cases.len());
+        rest = r;
+        files.extend(fo::write_slice(&dir, &scene, sl, mine, best_idx)?);
+    }
+    if scene.output.all {
+        let mut err = None;
+        write_atomic(&dir.join("results.csv"), |w| {
+            let mut cw = csv::Writer::from_writer(w);
+            cw.write_record(fo::header(&scene))?;
+            let mut start = 0;
+            while start < n {
+                let end = (start + FREE_BLOCK).min(n);
+                let idx: Vec<usize> = (start..end).collect();
+                let outs = match engine.evaluate(&scene, &idx) {
+                    Ok(o) => o,
+                    Err(e) => {
+                        let msg = e.to_string();
+                        err = Some(e);
+                        return Err(std::io::Error::other(msg));
+                    }
+                };
+                for (i, o) in idx.iter().zip(&outs) {
+                    cw.write_record(fo::row(&scene, *i, o))?;
+                }
+                start = end;
+            }
+            cw.flush()
+        })
+        .map_err(|e| err.take().unwrap_or(e))?;
+        files.push("results.csv".into());
+    }
+    let axes: Vec<serde_json::Value> = scene
+        .axes
+        .iter()
+        .map(|a| {
+            serde_json::json!({
+                "key": a.name, "unit": a.slot.unit(), "count": a.values.len(), "index_column": format!("i_{}", a.name),
+                "min": a.values.iter().cloned().fold(f64::INFINITY, f64::min),
+                "max": a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            })
+        })
+        .collect();
+    let o = &scene.objective;
+    let sum = serde_json::json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "model": "free",
+        "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash, "description": scene.description },
+        "cases": n,
+        "backend": if gpu.is_some() { "gpu" } else { "cpu" },
+        "precision": opt.precision.as_str(),
+        "device": gpu.as_ref().map(|g| g.adapter.clone()).unwrap_or_else(cpu_name),
+        "threads": rayon::current_num_threads(),
+        "elapsed_s": elapsed,
+        "cases_per_s": if elapsed > 0.0 { n as f64 / elapsed } else { 0.0 },
+        "order": "row-major: the first axis varies slowest, the last fastest",
+        "axes": axes,
+        "geometry": { "unit": scene.unit, "radius": scene.radius, "length": scene.length,
+                      "alpha": scene.fixed[0], "beta": scene.fixed[1], "gamma": scene.fixed[2], "volume": scene.fixed[3] },
+        "objective": { "helix_radius": o.helix_radius, "lambda_x": o.lambda_x, "twist": o.twist, "q": o.q },
+        "units": { "angles": "deg", "twist": "rad", "rho": scene.unit, "helix_radius": scene.unit, "helix_angle": "deg" },
+        "status_counts": fo::counts_json(&ranking.counts),
+        "best": best.first().map(|(i, b)| fo::case_json(&scene, *i, b)).unwrap_or(serde_json::Value::Null),
+        "best_ties": ties.unwrap_or(0),
+        "tie_rule": "designs whose cost is within rounding of the lowest (2 |Phi| e + e^2, e = 64 u (1 + |R^| + |lambda_x^| + |delta^|)) are ties, listed by case index; the first is `best`",
+        "best_k": best.iter().map(|(i, b)| fo::case_json(&scene, *i, b)).collect::<Vec<_>>(),
+        "files": files,
+    });
+    write_atomic(&dir.join("summary.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(w, b"\n")
+    })?;
+    Ok(RunReport { dir, summary: sum })
+}
+
+fn out_dir_named(name: &str, scene_dir: Option<&str>, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf).or_else(|| scene_dir.map(PathBuf::from)).unwrap_or_else(|| PathBuf::from("out").join(name))
 }

@@ -133,6 +133,14 @@ fn main() {
                     }
                 }
             }
+            Cmd::Check { scene: Some(path) } if matches!(softsweep::scene::AnyScene::from_file(&path)?, softsweep::scene::AnyScene::Free(_)) => {
+                let softsweep::scene::AnyScene::Free(s) = softsweep::scene::AnyScene::from_file(&path)? else { unreachable!() };
+                println!("{}: FREE wrap-angle scene ({} fibers), {} cases", s.source, if s.spiral { 3 } else { 2 }, s.case_count());
+                for a in &s.axes {
+                    println!("  axis {} ({}): {} values in [{}, {}]", a.name, a.slot.unit(), a.values.len(),
+                        a.values.iter().cloned().fold(f64::INFINITY, f64::min), a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+                }
+            }
             Cmd::Check { scene } => {
                 let s = app::load_scene(scene.as_deref())?;
                 println!("{}: {} segments, {} cases", s.source, s.base.n(), s.case_count());

@@ -4,21 +4,7 @@
 mod common;
 use softsweep::backend::gpu::list_adapters;
 
-fn require_gpu() -> bool {
-    std::env::var("SOFTSWEEP_REQUIRE_GPU").map(|v| v == "1").unwrap_or(false)
-}
-
-/// The GPU context, or None (skip) when there is no adapter and SOFTSWEEP_REQUIRE_GPU is unset.
-fn context() -> Option<softsweep::backend::gpu::GpuContext> {
-    match softsweep::backend::gpu::GpuContext::new() {
-        Ok(c) => Some(c),
-        Err(e) => {
-            assert!(!require_gpu(), "SOFTSWEEP_REQUIRE_GPU=1 but: {e}");
-            eprintln!("SKIP: {e}");
-            None
-        }
-    }
-}
+use common::{gpu_context as context, require_gpu};
 
 #[test]
 fn an_adapter_is_found_with_sane_limits() {
@@ -227,5 +213,26 @@ mod cli {
         assert_eq!(r.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&r.stderr).contains("does not run on the GPU yet"));
         assert!(!out.exists());
+    }
+}
+
+#[test]
+fn free_uniform_matches_the_wgsl_struct() {
+    // Layout check without a device: naga parses the specialised shader; the Rust #[repr(C)]
+    // struct must have the WGSL struct's size and member offsets.
+    use softsweep::backend::gpu::{free_source, FreeUniform};
+    for f64_ in [false, true] {
+        let module = naga::front::wgsl::parse_str(&free_source(true, f64_)).unwrap_or_else(|e| panic!("{e}"));
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let (h, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("FreeUniform")).expect("struct FreeUniform");
+        assert_eq!(layouter[h].size as usize, std::mem::size_of::<FreeUniform>());
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else { panic!("not a struct") };
+        let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
+        assert_eq!(offsets, vec![0, 4, 8, 12, 16, 32, 48]);
+        let u = FreeUniform::default();
+        let base = &u as *const _ as usize;
+        let rust = [&u.base as *const _ as usize, &u.count as *const _ as usize, &u.mode as *const _ as usize, &u.pad as *const _ as usize, u.len.as_ptr() as usize, u.stride.as_ptr() as usize, u.off.as_ptr() as usize];
+        assert_eq!(rust.map(|p| (p - base) as u32).to_vec(), offsets);
     }
 }

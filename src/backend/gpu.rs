@@ -445,3 +445,186 @@ impl GpuContext {
         self.run_kernel(src, &[params.to_vec(), states.to_vec()], states.len(), (states.len() / n) as u32, f64_)
     }
 }
+
+/// Uniform block of `shaders/free.wgsl` (`struct FreeUniform`); its size is checked against
+/// the WGSL struct in tests/gpu.rs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FreeUniform {
+    /// First case of the dispatch (range mode).
+    pub base: u32,
+    /// Cases in the dispatch.
+    pub count: u32,
+    /// Bit 0: full outputs; bit 1: cases from the list binding.
+    pub mode: u32,
+    /// Padding.
+    pub pad: u32,
+    /// Per slot (alpha, beta, gamma, volume): number of values.
+    pub len: [u32; 4],
+    /// Per slot: the slot index of case i is (i / stride) % len.
+    pub stride: [u32; 4],
+    /// Per slot: offset of its values in the table.
+    pub off: [u32; 4],
+}
+
+/// Values per case in the full-output mode of `shaders/free.wgsl`.
+pub const FREE_FULL_STRIDE: usize = 9;
+
+/// The FREE kernel's source for a scene and precision.
+pub fn free_source(spiral: bool, f64_: bool) -> String {
+    let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
+    include_str!("../../shaders/free.wgsl")
+        .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
+        .replace("REAL", if f64_ { "f64" } else { "f32" })
+        .replace("SPIRALu", if spiral { "1u" } else { "0u" })
+        .replace("MAX_NEWTONu", &format!("{}u", crate::model::free::MAX_NEWTON))
+        .replace("U_ROUND", &format!("{u:e}"))
+}
+
+/// The table binding and the uniform's per-slot fields of a FREE scene.
+fn free_table(scene: &crate::scene::free::FreeScene) -> (Vec<f64>, FreeUniform) {
+    use crate::model::free::Fiber;
+    let o = &scene.objective;
+    let mut tab = vec![scene.radius, scene.length, o.helix_radius, o.lambda_x, o.twist];
+    tab.extend(o.q);
+    let mut u = FreeUniform::default();
+    for (k, (vals, stride, len)) in scene.slot_tables().into_iter().enumerate() {
+        u.off[k] = tab.len() as u32;
+        u.stride[k] = stride as u32;
+        u.len[k] = len as u32;
+        for v in vals {
+            if k == 3 {
+                tab.push(v);
+            } else {
+                let f = Fiber::from_deg(if v.is_nan() { 0.0 } else { v });
+                tab.extend([f.c, f.s, f.sign]);
+            }
+        }
+    }
+    (tab, u)
+}
+
+impl GpuContext {
+    /// Run the FREE kernel over `items` cases: from `base` on, or the cases in `list`.
+    #[allow(clippy::too_many_arguments)]
+    fn free_dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        tab: &wgpu::Buffer,
+        mut uni: FreeUniform,
+        list: Option<&[u32]>,
+        items: usize,
+        full: bool,
+        f64_: bool,
+    ) -> Result<Vec<f64>, GpuError> {
+        use wgpu::util::DeviceExt;
+        let dev = &self.device;
+        let stride = if full { FREE_FULL_STRIDE } else { 2 };
+        uni.count = items as u32;
+        uni.mode = (full as u32) | if list.is_some() { 2 } else { 0 };
+        let ubuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: bytemuck::bytes_of(&uni), usage: wgpu::BufferUsages::UNIFORM });
+        let dummy = [0u32];
+        let lbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(list.unwrap_or(&dummy)),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let size = (items.max(1) * stride * if f64_ { 8 } else { 4 }) as u64;
+        let obuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let rbuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let layout = pipeline.get_bind_group_layout(0);
+        let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: ubuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: tab.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: lbuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: obuf.as_entire_binding() },
+            ],
+        });
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((items as u32).div_ceil(64), 1, 1);
+        }
+        enc.copy_buffer_to_buffer(&obuf, 0, &rbuf, 0, size);
+        self.queue.submit([enc.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Validation(e.to_string()));
+        }
+        let mut v = self.read_back(&rbuf, f64_)?;
+        v.truncate(items * stride);
+        Ok(v)
+    }
+
+    /// Cases per FREE dispatch: within 65,535 workgroups of 64 and the adapter's storage
+    /// binding size for the full-output stride.
+    fn free_chunk(&self, f64_: bool) -> usize {
+        let lim = self.device.limits();
+        let by_groups = lim.max_compute_workgroups_per_dimension as usize * 64;
+        let by_binding = lim.max_storage_buffer_binding_size as usize / (FREE_FULL_STRIDE * if f64_ { 8 } else { 4 });
+        let by_buffer = lim.max_buffer_size as usize / (FREE_FULL_STRIDE * if f64_ { 8 } else { 4 });
+        by_groups.min(by_binding).min(by_buffer).max(64)
+    }
+
+    fn free_setup(&self, scene: &crate::scene::free::FreeScene, f64_: bool) -> Result<(wgpu::ComputePipeline, wgpu::Buffer, FreeUniform), GpuError> {
+        use wgpu::util::DeviceExt;
+        if f64_ && !self.f64 {
+            return Err(GpuError::NoF64(self.adapter.clone()));
+        }
+        let pipeline = self.pipeline(free_source(scene.spiral, f64_))?;
+        let (tab, uni) = free_table(scene);
+        let tbuf = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &to_bytes(&tab, f64_), usage: wgpu::BufferUsages::STORAGE });
+        Ok((pipeline, tbuf, uni))
+    }
+
+    /// Rank FREE cases on the GPU (shaders/free.wgsl, cost and status per case), in chunks;
+    /// the k best are chosen on the host by (cost, case), as on the CPU.
+    pub fn free_rank(
+        &self,
+        scene: &crate::scene::free::FreeScene,
+        k: usize,
+        range: std::ops::Range<usize>,
+        f64_: bool,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<crate::backend::cpu::free::Ranking, GpuError> {
+        use crate::model::free::Status;
+        let (pipeline, tbuf, mut uni) = self.free_setup(scene, f64_)?;
+        let chunk = self.free_chunk(f64_);
+        let mut rank = crate::backend::cpu::free::Ranking::default();
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + chunk).min(range.end);
+            uni.base = start as u32;
+            let v = self.free_dispatch(&pipeline, &tbuf, uni, None, end - start, false, f64_)?;
+            for (j, c) in v.chunks_exact(2).enumerate() {
+                rank.offer(k, c[0], start + j, Status::from_code(c[1] as u32));
+            }
+            progress(end - range.start);
+            start = end;
+        }
+        Ok(rank)
+    }
+
+    /// Every output of the listed FREE cases on the GPU.
+    pub fn free_evaluate(&self, scene: &crate::scene::free::FreeScene, cases: &[usize], f64_: bool) -> Result<Vec<crate::model::free::FreeOutcome>, GpuError> {
+        use crate::model::free::{FreeOutcome, Status};
+        let (pipeline, tbuf, uni) = self.free_setup(scene, f64_)?;
+        let chunk = self.free_chunk(f64_);
+        let mut out = Vec::with_capacity(cases.len());
+        for part in cases.chunks(chunk) {
+            let list: Vec<u32> = part.iter().map(|&i| i as u32).collect();
+            let v = self.free_dispatch(&pipeline, &tbuf, uni, Some(&list), part.len(), true, f64_)?;
+            for c in v.chunks_exact(FREE_FULL_STRIDE) {
+                let straight = c[4] < 0.0;
+                let (rho, tphi) = if straight { (f64::INFINITY, f64::INFINITY) } else { (c[4], c[6]) };
+                out.push(FreeOutcome::from_raw(Status::from_code(c[0] as u32), c[1], c[2], c[3], rho, c[5], tphi, c[7], c[8], scene.spiral));
+            }
+        }
+        Ok(out)
+    }
+}

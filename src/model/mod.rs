@@ -11,6 +11,7 @@
 //! so that f32 keeps its digits; flows stay in m^3/s.
 
 pub mod constants;
+pub mod free;
 pub mod input;
 pub mod robot;
 

@@ -39,6 +39,52 @@ pub fn matrix(outcomes: &[Outcome], name: &str) -> Vec<f64> {
     outcomes.iter().map(|o| metric(o, name)).collect()
 }
 
+/// The flat case of every cell of a 2-D slice (row-major over the rows axis `r` and the
+/// columns axis `c`) of a sweep with `axes` (name, values; the last axis fastest). The other
+/// axes sit at `fixed` (axis indices), or at the grid value nearest to `at[name]`; returns the
+/// cases and a note naming the other axes' values.
+pub fn slice_cells(axes: &[(&str, &[f64])], r: usize, c: usize, mut fixed: Vec<usize>, at: &std::collections::BTreeMap<String, f64>) -> (Vec<usize>, String) {
+    let mut note = vec![];
+    for (k, (name, values)) in axes.iter().enumerate() {
+        if k == r || k == c {
+            continue;
+        }
+        if let Some(want) = at.get(*name) {
+            fixed[k] = values.iter().enumerate().min_by(|x, y| (x.1 - want).abs().total_cmp(&(y.1 - want).abs())).map(|(i, _)| i).unwrap_or(0);
+        }
+        note.push(format!("{name}={}", fmt_f64(values[fixed[k]])));
+    }
+    let (nr, nc) = (axes[r].1.len(), axes[c].1.len());
+    let mut cases = Vec::with_capacity(nr * nc);
+    for i in 0..nr {
+        for j in 0..nc {
+            let mut idx = fixed.clone();
+            idx[r] = i;
+            idx[c] = j;
+            cases.push(idx.iter().zip(axes).fold(0usize, |acc, (ix, a)| acc * a.1.len() + ix));
+        }
+    }
+    (cases, note.join(", "))
+}
+
+/// Write a heatmap matrix CSV: top-left `rows\columns`, first row the column values, first
+/// column the row values, `m` row-major (NaN for failed cells).
+pub fn write_matrix(path: &Path, rows: (&str, &[f64]), cols: (&str, &[f64]), m: &[f64]) -> Result<(), Error> {
+    let nc = cols.1.len();
+    write_atomic(path, |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        let mut head = vec![format!("{}\\{}", rows.0, cols.0)];
+        head.extend(cols.1.iter().map(|v| fmt_f64(*v)));
+        cw.write_record(&head)?;
+        for (r, y) in rows.1.iter().enumerate() {
+            let mut row = vec![fmt_f64(*y)];
+            row.extend(m[r * nc..(r + 1) * nc].iter().map(|v| fmt_f64(*v)));
+            cw.write_record(&row)?;
+        }
+        cw.flush()
+    })
+}
+
 /// One 2-D view of a sweep: row axis, column axis and the flat case index of every cell.
 struct View {
     rows: usize,
@@ -57,37 +103,9 @@ fn views(scene: &Scene, outcomes: &[Outcome]) -> Vec<View> {
     for sl in &scene.output.slices {
         let r = scene.axes.iter().position(|a| a.name == sl.rows).unwrap();
         let c = scene.axes.iter().position(|a| a.name == sl.columns).unwrap();
-        // Fixed indices of the other axes.
-        let mut fixed: Vec<usize> = best.clone().unwrap_or_else(|| vec![0; scene.axes.len()]);
-        let mut note = vec![];
-        for (k, a) in scene.axes.iter().enumerate() {
-            if k == r || k == c {
-                continue;
-            }
-            if let Some(want) = sl.at.get(&a.name) {
-                fixed[k] = a
-                    .values
-                    .iter()
-                    .enumerate()
-                    .min_by(|x, y| (x.1 - want).abs().total_cmp(&(y.1 - want).abs()))
-                    .map(|(i, _)| i)
-                    .unwrap_or(0);
-            }
-            note.push(format!("{}={}", a.name, fmt_f64(a.values[fixed[k]])));
-        }
-        let (nr, nc) = (scene.axes[r].values.len(), scene.axes[c].values.len());
-        let mut cases = Vec::with_capacity(nr * nc);
-        for i in 0..nr {
-            for j in 0..nc {
-                let mut idx = fixed.clone();
-                idx[r] = i;
-                idx[c] = j;
-                // Flat index, row-major (last axis fastest).
-                let flat = idx.iter().zip(&scene.axes).fold(0usize, |acc, (ix, a)| acc * a.values.len() + ix);
-                cases.push(flat);
-            }
-        }
-        v.push(View { rows: r, cols: c, cases, suffix: format!("-{}-{}", sl.rows, sl.columns), note: note.join(", ") });
+        let axes: Vec<(&str, &[f64])> = scene.axes.iter().map(|a| (a.name.as_str(), a.values.as_slice())).collect();
+        let (cases, note) = slice_cells(&axes, r, c, best.clone().unwrap_or_else(|| vec![0; axes.len()]), &sl.at);
+        v.push(View { rows: r, cols: c, cases, suffix: format!("-{}-{}", sl.rows, sl.columns), note });
     }
     v
 }
@@ -111,18 +129,7 @@ fn write_view(dir: &Path, scene: &Scene, outcomes: &[Outcome], view: &View, best
     for name in &scene.output.heatmaps {
         let m = matrix(&sub, name);
         let csv_name = format!("heatmap-{name}{}.csv", view.suffix);
-        write_atomic(&dir.join(&csv_name), |w| {
-            let mut cw = csv::Writer::from_writer(w);
-            let mut head = vec![format!("{}\\{}", ya.name, xa.name)];
-            head.extend(xa.values.iter().map(|v| fmt_f64(*v)));
-            cw.write_record(&head)?;
-            for (r, y) in ya.values.iter().enumerate() {
-                let mut row = vec![fmt_f64(*y)];
-                row.extend(m[r * xa.values.len()..(r + 1) * xa.values.len()].iter().map(|v| fmt_f64(*v)));
-                cw.write_record(&row)?;
-            }
-            cw.flush()
-        })?;
+        write_matrix(&dir.join(&csv_name), (&ya.name, &ya.values), (&xa.name, &xa.values), &m)?;
         files.push(csv_name);
         let png_name = format!("heatmap-{name}{}.png", view.suffix);
         let hm = Heatmap {

@@ -3,6 +3,7 @@
 //! it appears complete or not at all.
 
 pub mod atomic;
+pub mod free;
 pub mod heatmap;
 pub mod plot;
 pub mod results;

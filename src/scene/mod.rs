@@ -4,6 +4,7 @@
 //! axes and the outputs. Every error names the file and either the line/column (syntax, an
 //! unknown key, a wrong type) or the dotted key path (a value out of range).
 
+pub mod free;
 pub mod keys;
 pub mod schema;
 
@@ -16,10 +17,65 @@ pub use keys::{parse_key, Key};
 use schema::*;
 use sha2::{Digest, Sha256};
 
+/// SHA-256 of a scene's text, in hex.
+pub(crate) fn sha256_hex(text: &str) -> String {
+    let mut h = Sha256::new();
+    h.update(text.as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Check `output.slices` against the swept keys; on failure (key path, message).
+pub(crate) fn check_slices(slices: &[SliceSpec], axes: &[&str]) -> Result<(), (String, String)> {
+    for (k, sl) in slices.iter().enumerate() {
+        let p = format!("output.slices[{}]", k + 1);
+        for (field, key) in [("rows", &sl.rows), ("columns", &sl.columns)] {
+            if !axes.contains(&key.as_str()) {
+                return Err((format!("{p}.{field}"), format!("`{key}` is not a swept key; expected one of the sweep.axes keys")));
+            }
+        }
+        if sl.rows == sl.columns {
+            return Err((format!("{p}.columns"), "rows and columns must be different axes".into()));
+        }
+        for key in sl.at.keys() {
+            if !axes.contains(&key.as_str()) || key == &sl.rows || key == &sl.columns {
+                return Err((format!("{p}.at.{key}"), "expected a swept key other than rows and columns".into()));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The built-in default scene: the paper's valve sweep (seed 000 Fig. 10).
 pub const DEFAULT_SCENE: &str = include_str!("../../sweeps/paper-valves.toml");
 /// Name shown for the embedded default scene.
 pub const DEFAULT_SCENE_NAME: &str = "sweeps/paper-valves.toml (embedded)";
+
+/// A scene of either model.
+#[derive(Debug, Clone)]
+pub enum AnyScene {
+    /// The serial robot ODE (valve sweeps).
+    Robot(Box<Scene>),
+    /// FREE wrap-angle geometry.
+    Free(Box<free::FreeScene>),
+}
+
+impl AnyScene {
+    /// Parse scene text of either model, by its top-level `model` key (default "robot").
+    pub fn from_str(text: &str, file: &str, stem: &str) -> Result<AnyScene, SceneError> {
+        let model = toml::from_str::<toml::Table>(text).ok().and_then(|t| t.get("model").and_then(|m| m.as_str().map(String::from)));
+        Ok(match model.as_deref() {
+            Some("free") => AnyScene::Free(Box::new(free::FreeScene::from_str(text, file, stem)?)),
+            _ => AnyScene::Robot(Box::new(Scene::from_str(text, file, stem)?)),
+        })
+    }
+    /// Read a scene file of either model.
+    pub fn from_file(path: &std::path::Path) -> Result<AnyScene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { file: file.clone(), source })?;
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        AnyScene::from_str(&text, &file, &stem)
+    }
+}
 
 /// One accumulator in the scene's own units.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -441,7 +497,7 @@ fn mem_available() -> u64 {
         .unwrap_or(8 << 30)
 }
 
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text[..offset];
     let line = before.matches('\n').count() + 1;
@@ -481,6 +537,9 @@ impl Scene {
             SceneError::Parse { file: file.into(), line, column, message: e.message().trim().to_string() }
         })?;
         let inv = |key: &str, message: String| SceneError::Invalid { file: file.into(), key: key.into(), message };
+        if let Some(m) = sf.model.as_deref().filter(|m| *m != "robot") {
+            return Err(inv("model", format!("expected \"robot\" or \"free\", got \"{m}\"")));
+        }
         let n = sf.valves.len();
         if n == 0 || n > MAX_SEGMENTS {
             return Err(inv("valves", format!("expected 1 to {MAX_SEGMENTS} segments ([[valves]] tables), got {n}")));
@@ -623,25 +682,9 @@ impl Scene {
                 ));
             }
         }
-        for (k, sl) in sf.output.slices.iter().enumerate() {
-            let p = format!("output.slices[{}]", k + 1);
-            for (field, key) in [("rows", &sl.rows), ("columns", &sl.columns)] {
-                if !axes.iter().any(|a| &a.name == key) {
-                    return Err(inv(&format!("{p}.{field}"), format!("`{key}` is not a swept key; expected one of the sweep.axes keys")));
-                }
-            }
-            if sl.rows == sl.columns {
-                return Err(inv(&format!("{p}.columns"), "rows and columns must be different axes".into()));
-            }
-            for key in sl.at.keys() {
-                if !axes.iter().any(|a| &a.name == key) || key == &sl.rows || key == &sl.columns {
-                    return Err(inv(&format!("{p}.at.{key}"), "expected a swept key other than rows and columns".into()));
-                }
-            }
-        }
-        let mut h = Sha256::new();
-        h.update(text.as_bytes());
-        let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>();
+        let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+        check_slices(&sf.output.slices, &names).map_err(|(k, m)| inv(&k, m))?;
+        let hash = sha256_hex(text);
         Ok(Scene {
             name: sf.name.clone().unwrap_or_else(|| stem.to_string()),
             source: file.to_string(),

@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
+    /// Model: "robot" (default) or "free" (see [`super::free`]).
+    pub model: Option<String>,
     /// Scene name (default: file stem); names the default output folder `out/<name>/`.
     pub name: Option<String>,
     /// Free text.

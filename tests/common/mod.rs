@@ -86,3 +86,36 @@ pub fn small_scene(name: &str, extra: &str) -> String {
 pub fn scene(name: &str, rest: &str) -> String {
     format!("name = \"{name}\"\n{ROBOT}{rest}")
 }
+
+/// Whether CI demands a GPU (SOFTSWEEP_REQUIRE_GPU=1).
+pub fn require_gpu() -> bool {
+    std::env::var("SOFTSWEEP_REQUIRE_GPU").map(|v| v == "1").unwrap_or(false)
+}
+
+/// The GPU context, or None (skip, said on stderr) when there is no adapter and
+/// SOFTSWEEP_REQUIRE_GPU is unset.
+pub fn gpu_context() -> Option<softsweep::backend::gpu::GpuContext> {
+    match softsweep::backend::gpu::GpuContext::new() {
+        Ok(c) => Some(c),
+        Err(e) => {
+            assert!(!require_gpu(), "SOFTSWEEP_REQUIRE_GPU=1 but: {e}");
+            eprintln!("SKIP: {e}");
+            None
+        }
+    }
+}
+
+/// Deterministic pseudo-random numbers in [0, 1) (splitmix64), for generated test cases.
+pub struct Rng(pub u64);
+impl Rng {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e3779b97f4a7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
