@@ -71,26 +71,31 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
         scene.set_method(m)?;
     }
     scene.apply_overrides(&opt.sets)?;
-    // The GPU runs fixed-step RK4 so far (issue 3 adds the adaptive kernels).
-    let rk4 = scene.base.method == "rk4";
+    // The GPU kernels: fixed-step RK4 and adaptive RODAS4 (the default); rodas3 and dopri5 run
+    // on the CPU only.
+    let on_gpu = matches!(scene.base.method.as_str(), "rk4" | "rodas4");
     let gpu = match opt.backend {
         BackendChoice::Cpu => None,
         BackendChoice::Gpu => {
-            if !rk4 {
+            if !on_gpu {
                 return Err(Error::Unsupported(format!(
-                    "--backend gpu: method {} does not run on the GPU yet (rk4 does: --method rk4); use --backend cpu",
+                    "--backend gpu: method {} does not run on the GPU (rk4 and rodas4 do: --method rodas4); use --backend cpu",
                     scene.base.method
                 )));
             }
-            Some(crate::backend::gpu::GpuContext::new().map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?)
+            let ctx = crate::backend::gpu::GpuContext::new().map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;
+            if opt.precision == Precision::F64 && !ctx.f64 {
+                return Err(Error::Unsupported(format!("--backend gpu: adapter {} has no f64 shaders; use --precision f32", ctx.adapter)));
+            }
+            Some(ctx)
         }
         BackendChoice::Auto => {
-            let ctx = if rk4 { crate::backend::gpu::GpuContext::new().ok() } else { None };
+            let ctx = if on_gpu { crate::backend::gpu::GpuContext::new().ok() } else { None };
             let ctx = ctx.filter(|c| opt.precision == Precision::F32 || c.f64);
             if !opt.quiet {
                 match &ctx {
                     Some(c) => eprintln!("softsweep: backend auto -> gpu ({})", c.adapter),
-                    None if !rk4 => eprintln!("softsweep: backend auto -> cpu (method {} runs on the CPU only so far)", scene.base.method),
+                    None if !on_gpu => eprintln!("softsweep: backend auto -> cpu (method {} runs on the CPU only)", scene.base.method),
                     None => eprintln!("softsweep: backend auto -> cpu (no usable GPU adapter)"),
                 }
             }
@@ -103,7 +108,7 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
     let progress = Progress::new(n as u64, opt.quiet);
     let outcomes = match &gpu {
         None => cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64)),
-        Some(ctx) => run_gpu_rk4(ctx, &scene, opt.precision == Precision::F64, &|d| progress.update(d as u64))?,
+        Some(ctx) => run_gpu_robot(ctx, &scene, opt.precision == Precision::F64, &|d| progress.update(d as u64))?,
     };
     progress.finish();
     let elapsed = t0.elapsed().as_secs_f64();
@@ -176,10 +181,10 @@ impl Progress {
     }
 }
 
-/// A sweep with fixed-step RK4 on the GPU, in chunks of at most 100,000 cases (within the
+/// A sweep on the GPU (rk4 or rodas4 kernel), in chunks of at most 100,000 cases (within the
 /// default 128 MiB storage binding and 65,535 workgroups of 64). Invalid cases get their status
 /// on the host, as on the CPU.
-fn run_gpu_rk4(
+fn run_gpu_robot(
     ctx: &crate::backend::gpu::GpuContext,
     scene: &Scene,
     f64_: bool,
@@ -200,14 +205,20 @@ fn run_gpu_rk4(
                 Err((k, m)) => out[i] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
                 Ok(()) => {
                     let mut c = p.resolve();
-                    // No Anderson acceleration on the GPU yet: the plain cycle iteration.
-                    c.solver.accelerate = false;
+                    // The rk4 kernel iterates the plain cycle map (no Anderson acceleration).
+                    if matches!(c.solver.method, crate::method::Method::Rk4 { .. }) {
+                        c.solver.accelerate = false;
+                    }
                     idx.push(i);
                     cases.push(c);
                 }
             }
         }
-        let res = ctx.run_rk4(&cases, f64_).map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;
+        let res = match scene.base.method.as_str() {
+            "rk4" => ctx.run_rk4(&cases, f64_),
+            _ => ctx.run_rodas4(&cases, f64_),
+        }
+        .map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;
         for (i, o) in idx.into_iter().zip(res) {
             out[i] = Some(o);
         }

@@ -181,39 +181,57 @@ mod cli {
         env!("CARGO_BIN_EXE_softsweep")
     }
 
+    /// results.csv's (j_vol, status) of `scene` run with `--backend b`, and the summary.
+    fn run(dir: &std::path::Path, scene: &std::path::Path, b: &str, extra: &[&str]) -> (Vec<(f64, String)>, serde_json::Value) {
+        let out = dir.join(format!("{b}-{}", extra.join("")));
+        let mut args = vec!["run", scene.to_str().unwrap(), "--backend", b, "-q", "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let r = Command::new(bin()).args(&args).output().unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["backend"], b);
+        let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
+        let h = rd.headers().unwrap().clone();
+        let (j, st) = (h.iter().position(|c| c == "j_vol").unwrap(), h.iter().position(|c| c == "status").unwrap());
+        (rd.records().map(|r| { let r = r.unwrap(); (r[j].parse::<f64>().unwrap(), r[st].to_string()) }).collect(), s)
+    }
+
     #[test]
-    fn backend_gpu_runs_rk4_scenes_like_the_cpu_and_refuses_other_methods() {
+    fn backend_gpu_runs_rk4_and_rodas4_scenes_like_the_cpu_and_refuses_other_methods() {
         if super::context().is_none() {
             return;
         }
         let dir = tempfile::tempdir().unwrap();
-        let scene = dir.path().join("rk4.toml");
+        let rk4 = dir.path().join("rk4.toml");
         let text = super::common::small_scene("rk4", "").replace("[solver]\nrtol = 1e-7", "[solver]\nmethod = \"rk4\"\ndt = 2e-4\naccelerate = false");
-        std::fs::write(&scene, text).unwrap();
-        let mut res = vec![];
-        for b in ["cpu", "gpu"] {
-            let out = dir.path().join(b);
-            let r = Command::new(bin()).args(["run", scene.to_str().unwrap(), "--backend", b, "-q", "--out", out.to_str().unwrap()]).output().unwrap();
-            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-            let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-            assert_eq!(s["backend"], b);
-            let mut rd = csv::Reader::from_path(out.join("results.csv")).unwrap();
-            let h = rd.headers().unwrap().clone();
-            let (j, st) = (h.iter().position(|c| c == "j_vol").unwrap(), h.iter().position(|c| c == "status").unwrap());
-            res.push(rd.records().map(|r| { let r = r.unwrap(); (r[j].parse::<f64>().unwrap(), r[st].to_string()) }).collect::<Vec<_>>());
+        std::fs::write(&rk4, text).unwrap();
+        let rodas = dir.path().join("rodas.toml");
+        std::fs::write(&rodas, super::common::small_scene("rodas", "")).unwrap();
+        for (scene, tol) in [(&rk4, 1e-12), (&rodas, 1e-9)] {
+            let (cpu, _) = run(dir.path(), scene, "cpu", &[]);
+            let (gpu, s) = run(dir.path(), scene, "gpu", &[]);
+            assert!(s["device"].as_str().is_some_and(|d| !d.is_empty()));
+            assert_eq!(cpu.len(), 6);
+            for (c, g) in cpu.iter().zip(&gpu) {
+                assert_eq!(c.1, g.1);
+                assert!((c.0 - g.0).abs() < tol, "{}: cpu {} gpu {}", scene.display(), c.0, g.0);
+            }
+            // f32 on the GPU: same statuses here, J to 1e-3 relative.
+            let (g32, s32) = run(dir.path(), scene, "gpu", &["--precision", "f32"]);
+            assert_eq!(s32["precision"], "f32");
+            for (c, g) in cpu.iter().zip(&g32) {
+                assert_eq!(c.1, g.1);
+                assert!((c.0 - g.0).abs() <= 1e-6f64.max(1e-3 * c.0.abs()), "f32: cpu {} gpu {}", c.0, g.0);
+            }
         }
-        assert_eq!(res[0].len(), 6);
-        for (c, g) in res[0].iter().zip(&res[1]) {
-            assert_eq!(c.1, g.1);
-            assert!((c.0 - g.0).abs() < 1e-12, "cpu {} gpu {}", c.0, g.0);
-        }
-        // The default scene's rodas4 does not run on the GPU yet: a clear error, nothing written.
+        // dopri5 and rodas3 do not run on the GPU: a clear error, nothing written.
         let out = dir.path().join("refused");
-        let r = Command::new(bin()).args(["run", "--backend", "gpu", "-q", "--out", out.to_str().unwrap()]).output().unwrap();
+        let r = Command::new(bin()).args(["run", "--backend", "gpu", "--method", "dopri5", "-q", "--out", out.to_str().unwrap()]).output().unwrap();
         assert_eq!(r.status.code(), Some(2));
-        assert!(String::from_utf8_lossy(&r.stderr).contains("does not run on the GPU yet"));
+        assert!(String::from_utf8_lossy(&r.stderr).contains("does not run on the GPU"), "{}", String::from_utf8_lossy(&r.stderr));
         assert!(!out.exists());
     }
+
 }
 
 #[test]

@@ -57,6 +57,56 @@ pub fn list_adapters() -> Vec<AdapterReport> {
 /// lavapipe's loop bound (~5,900 RK4 steps per invocation) and for desktop watchdogs.
 pub const STEP_BUDGET: u32 = 2048;
 
+/// Step attempts per case and dispatch of the RODAS4 kernel (each attempt is 6 stages).
+pub const RODAS_BUDGET: u32 = 512;
+
+/// The stage code of a Rosenbrock step for shaders/robot_rodas.wgsl, generated from the
+/// tableau (KPP form, as method::rosenbrock::stage_solve evaluates it, term by term in the same
+/// order): inputs y, f0, ft, lu, h, inv_h, t; outputs y1 and the error estimate er.
+fn rodas_stages(tab: &crate::method::tableau::RosenbrockTableau, lit: &dyn Fn(f64) -> String) -> String {
+    let mut s = String::new();
+    let ind = "            ";
+    for st in 0..tab.stages {
+        s += &format!("{ind}var k{st}: array<REAL, N_SEG>;\n");
+    }
+    for st in 0..tab.stages {
+        if st == 0 || !tab.new_f[st] {
+            if st == 0 {
+                s += &format!("{ind}fs = f0;\n");
+            }
+        } else {
+            s += &format!("{ind}yt = y;\n");
+            for (j, &a) in tab.a[st].iter().enumerate() {
+                if a != 0.0 {
+                    s += &format!("{ind}for (var i = 0u; i < N; i = i + 1u) {{ yt[i] = yt[i] + REAL({}) * k{j}[i]; }}\n", lit(a));
+                }
+            }
+            s += &format!("{ind}fs = rhs(t + REAL({}) * h, yt);\n", lit(tab.alpha[st]));
+        }
+        s += &format!("{ind}bb = fs;\n");
+        for (j, &c) in tab.c[st].iter().enumerate() {
+            if c != 0.0 {
+                s += &format!("{ind}{{ let cc = REAL({}) * inv_h; for (var i = 0u; i < N; i = i + 1u) {{ bb[i] = bb[i] + cc * k{j}[i]; }} }}\n", lit(c));
+            }
+        }
+        if tab.gamma_i[st] != 0.0 {
+            s += &format!("{ind}{{ let gg = REAL({}) * h; for (var i = 0u; i < N; i = i + 1u) {{ bb[i] = bb[i] + gg * ft[i]; }} }}\n", lit(tab.gamma_i[st]));
+        }
+        s += &format!("{ind}k{st} = solve(lu, bb);\n");
+    }
+    s += &format!("{ind}y1 = y;\n{ind}for (var i = 0u; i < N; i = i + 1u) {{\n{ind}    er[i] = REAL(0.0);\n");
+    for st in 0..tab.stages {
+        if tab.m[st] != 0.0 {
+            s += &format!("{ind}    y1[i] = y1[i] + REAL({}) * k{st}[i];\n", lit(tab.m[st]));
+        }
+        if tab.e[st] != 0.0 {
+            s += &format!("{ind}    er[i] = er[i] + REAL({}) * k{st}[i];\n", lit(tab.e[st]));
+        }
+    }
+    s += &format!("{ind}}}\n");
+    s
+}
+
 /// Values as the kernel's REAL (f64 or f32) bytes.
 fn to_bytes(v: &[f64], f64_: bool) -> Vec<u8> {
     if f64_ {
@@ -70,6 +120,32 @@ fn to_bytes(v: &[f64], f64_: bool) -> Vec<u8> {
 /// A kernel's WGSL with the shared model functions (shaders/robot_common.wgsl) appended.
 fn kernel_source(kernel: &str) -> String {
     format!("{kernel}\n{}", include_str!("../../shaders/robot_common.wgsl"))
+}
+
+/// What the cases of one robot batch must share (the kernel is specialised to it): segments,
+/// polynomial order, flow law, pieces per cycle, event roles, min_cycles.
+type BatchKey = (usize, usize, u8, usize, usize, usize, usize, u32);
+
+/// One robot case for the kernels: the model parameters (a, b, scaled coefficients, p_t,
+/// 1/sqrt(p_t)), the pieces of its cycle (length, u0, slope, window) and its batch key.
+fn pack_robot(c: &crate::scene::Case) -> Result<(Vec<f64>, Vec<f64>, BatchKey), GpuError> {
+    let spans = c.robot.input.spans();
+    let mut pieces = vec![];
+    let mut head = None;
+    for sp in &spans {
+        let (v, order, law, kind) = crate::model::robot::gpu_params_on(&c.robot, sp);
+        if kind != 0 {
+            return Err(GpuError::Unsupported("sine inputs (transcendentals in f64 shaders)".into()));
+        }
+        let len = v.len();
+        if head.is_none() {
+            head = Some((v[..len - 2].to_vec(), order, law));
+        }
+        pieces.extend([sp.t1 - sp.t0, v[len - 2], v[len - 1], if sp.window == crate::model::Window::Inflate { 0.0 } else { 1.0 }]);
+    }
+    let (hv, order, law) = head.ok_or_else(|| GpuError::Unsupported("an input without pieces".into()))?;
+    let key = (c.robot.n(), order, law, spans.len(), c.events.front, c.events.extender, c.events.rear, c.solver.min_cycles);
+    Ok((hv, pieces, key))
 }
 
 /// GPU failures, as values (never panics).
@@ -139,6 +215,11 @@ impl GpuContext {
 
     /// Compile a compute pipeline (entry `main`), turning validation errors into values.
     fn pipeline(&self, src: String) -> Result<wgpu::ComputePipeline, GpuError> {
+        // SOFTSWEEP_DUMP_WGSL=DIR writes every specialised kernel there (for debugging shaders).
+        if let Some(dir) = std::env::var_os("SOFTSWEEP_DUMP_WGSL") {
+            let name = format!("kernel-{:016x}.wgsl", src.bytes().fold(0xcbf29ce484222325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3)));
+            let _ = std::fs::write(std::path::Path::new(&dir).join(name), &src);
+        }
         let dev = &self.device;
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor { label: None, source: wgpu::ShaderSource::Wgsl(src.into()) });
@@ -299,24 +380,9 @@ impl GpuContext {
         let mut shape = None;
         for c in cases {
             let Method::Rk4 { dt } = c.solver.method else {
-                return Err(GpuError::Unsupported(format!("method {}: only rk4 runs on the GPU so far", c.solver.method.name())));
+                return Err(GpuError::Unsupported(format!("method {}: this kernel runs rk4", c.solver.method.name())));
             };
-            let spans = c.robot.input.spans();
-            let mut pieces = vec![];
-            let mut head = None;
-            for sp in &spans {
-                let (v, order, law, kind) = crate::model::robot::gpu_params_on(&c.robot, sp);
-                if kind != 0 {
-                    return Err(GpuError::Unsupported("sine inputs (transcendentals in f64 shaders)".into()));
-                }
-                let len = v.len();
-                if head.is_none() {
-                    head = Some((v[..len - 2].to_vec(), order, law));
-                }
-                pieces.extend([sp.t1 - sp.t0, v[len - 2], v[len - 1], if sp.window == crate::model::Window::Inflate { 0.0 } else { 1.0 }]);
-            }
-            let (hv, order, law) = head.unwrap();
-            let key = (c.robot.n(), order, law, spans.len(), c.events.front, c.events.extender, c.events.rear, c.solver.min_cycles);
+            let (hv, pieces, key) = pack_robot(c)?;
             if *shape.get_or_insert(key) != key {
                 return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
             }
@@ -421,6 +487,128 @@ impl GpuContext {
                     _ => {
                         let status = if code == 3 { Status::MaxSteps } else { Status::NonFinite };
                         let mut x = crate::sim::Outcome::invalid(n, format!("integration failed in cycle {cycles} on the GPU ({})", status.as_str()));
+                        x.status = status;
+                        x.cycles = cycles;
+                        x.stats = stats;
+                        x
+                    }
+                }
+            })
+            .collect())
+    }
+
+    /// Whole cases with adaptive RODAS4 (shaders/robot_rodas.wgsl), one invocation per case,
+    /// time-sliced: each dispatch makes at most [`RODAS_BUDGET`] step attempts per case. The
+    /// same algorithm as the CPU reference (step control, events, steady state with the stall
+    /// rule and Anderson acceleration), so f64 results match it to rounding.
+    pub fn run_rodas4(&self, cases: &[crate::scene::Case], f64_: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
+        use crate::method::Method;
+        use crate::sim::{outcome_from, CycleRecord, Status};
+        if f64_ && !self.f64 {
+            return Err(GpuError::NoF64(self.adapter.clone()));
+        }
+        let Some(first) = cases.first() else { return Ok(vec![]) };
+        let n = first.robot.n();
+        let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
+        let mut flat = vec![];
+        let mut shape = None;
+        for c in cases {
+            let m = if f64_ { crate::sim::clamp_tolerances::<f64>(c.solver.method) } else { crate::sim::clamp_tolerances::<f32>(c.solver.method) };
+            let Method::Rodas4 { rtol, atol } = m else {
+                return Err(GpuError::Unsupported(format!("method {}: this kernel runs rodas4", m.name())));
+            };
+            let (hv, pieces, key) = pack_robot(c)?;
+            if *shape.get_or_insert(key) != key {
+                return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
+            }
+            // sim::run_n's steady-state tolerances.
+            let steady = c.solver.steady_tol.max((64.0 * u).max(0.1 * rtol));
+            let stall = steady.max(10.0 * rtol);
+            let accelerate = c.solver.cycles.is_none() && c.solver.accelerate;
+            flat.extend(hv);
+            flat.extend([
+                rtol,
+                atol,
+                c.solver.cycles.unwrap_or(0) as f64,
+                steady,
+                stall,
+                c.solver.cycles.unwrap_or(c.solver.max_cycles).max(1) as f64,
+                c.solver.max_steps as f64,
+                c.events.anchor - 1.0,
+                c.events.contact - 1.0,
+                if accelerate { 1.0 } else { 0.0 },
+                0.0,
+            ]);
+            flat.extend(pieces);
+        }
+        let (_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
+        let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
+        let src = kernel_source(include_str!("../../shaders/robot_rodas.wgsl"))
+            .replace("__ROSENBROCK_STAGES__", &rodas_stages(&crate::method::tableau::RODAS4, &lit))
+            .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
+            .replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) })
+            .replace("REAL", if f64_ { "f64" } else { "f32" })
+            .replace("N_SEG", &n.to_string())
+            .replace("N_PIECES", &np.to_string())
+            .replace("ORDER", &order.to_string())
+            .replace("LAWu", &format!("{law}u"))
+            .replace("FRONTu", &format!("{front}u"))
+            .replace("EXTu", &format!("{ext}u"))
+            .replace("REARu", &format!("{rear}u"))
+            .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
+            .replace("STEP_BUDGETu", &format!("{RODAS_BUDGET}u"))
+            .replace("ROOT_TOL", &lit(4.0 * u))
+            .replace("U_ROUND", &lit(u))
+            .replace("JAC_FLOOR", &lit(1e3 * u))
+            .replace("SECANT_BELOW", &lit(crate::model::robot::SECANT_BELOW))
+            .replace("GAMMA", &lit(crate::method::tableau::RODAS4.gamma));
+        let out_stride = 8 + 2 * n + 6;
+        let st_stride = 6 * n + 8 + 16;
+        let s_scal = 6 * n + 8;
+        let mut state = vec![0.0; st_stride * cases.len()];
+        let mut most = 0u64;
+        for (k, c) in cases.iter().enumerate() {
+            let s0 = &mut state[k * st_stride..(k + 1) * st_stride];
+            for e in 0..8 {
+                s0[4 * n + e] = -1.0;
+            }
+            s0[s_scal] = 1.0; // cycle 1
+            s0[s_scal + 2] = -1.0; // piece not started
+            s0[s_scal + 8] = -1.0; // running
+            most = most.max(c.solver.max_steps);
+        }
+        // Each dispatch makes RODAS_BUDGET attempts (a piece start or end costs one slot).
+        let max_dispatches = most.saturating_mul(2) / RODAS_BUDGET as u64 + 64;
+        let out = self.run_sliced(src, &flat, &state, st_stride, s_scal + 8, out_stride * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
+        Ok(cases
+            .iter()
+            .zip(out.chunks(out_stride))
+            .map(|(c, o)| {
+                let ev = |k: usize| if o[2 * k] >= 0.0 { Some((o[2 * k], o[2 * k + 1])) } else { None };
+                let rec = CycleRecord { events: [ev(0), ev(1), ev(2), ev(3)], x_min: o[8..8 + n].to_vec(), x_max: o[8 + n..8 + 2 * n].to_vec() };
+                let cycles = o[8 + 2 * n] as u32;
+                let code = o[9 + 2 * n] as u32;
+                let residual = o[10 + 2 * n];
+                let stats = crate::method::Stats { steps: o[11 + 2 * n] as u64, rejected: o[12 + 2 * n] as u64, ..Default::default() };
+                let steady = c.solver.steady_tol.max((64.0 * u).max(0.1 * c.solver.method.rtol().unwrap_or(0.0)));
+                match code {
+                    0 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok, String::new(), residual),
+                    1 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok,
+                        format!("steady at the solver's resolution: residual {residual:.2e} stopped contracting (steady_tol {steady:.1e})"), residual),
+                    2 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::NoSteadyState,
+                        format!("cycle cap {} reached; last cycle changed the state by {residual:.3e} > {steady:.1e}", c.solver.cycles.unwrap_or(c.solver.max_cycles).max(1)), residual),
+                    _ => {
+                        let status = match code {
+                            3 => Status::MaxSteps,
+                            4 => Status::StepTooSmall,
+                            _ => Status::NonFinite,
+                        };
+                        let why = match status {
+                            Status::MaxSteps => format!("the step budget (solver.max_steps = {}) ran out", c.solver.max_steps),
+                            Status::StepTooSmall => "the step size fell below what the precision resolves".to_string(),
+                            _ => "the state became NaN or infinite".to_string(),
+                        };
+                        let mut x = crate::sim::Outcome::invalid(n, format!("integration failed in cycle {cycles}: {why}"));
                         x.status = status;
                         x.cycles = cycles;
                         x.stats = stats;

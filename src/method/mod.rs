@@ -321,7 +321,14 @@ pub fn initial_step<T: Real, const N: usize, S: OdeSystem<T, N>>(
     let h1 = if der12 <= T::c(1e-15) {
         T::c(1e-6).max(h.abs() * T::c(1e-3))
     } else {
-        (T::c(0.01) / der12).powf(T::one() / T::c(order as f64))
+        let x = T::c(0.01) / der12;
+        // Order 4 (rodas4) as sqrt(sqrt(x)): the GPU kernel can only use + - * / sqrt, and
+        // the same operations on both sides keep f64 results identical.
+        if order == 4 {
+            x.sqrt().sqrt()
+        } else {
+            x.powf(T::one() / T::c(order as f64))
+        }
     };
     let h = (T::c(100.0) * h).min(h1).min(hmax);
     if h.is_finite() && h > T::zero() {

@@ -1,0 +1,161 @@
+//! The RODAS4 kernel (shaders/robot_rodas.wgsl) against the CPU reference on 1,000 random
+//! cases that include the extremes: K2, K3 from 1e-12 (valve nearly shut) to K1 (= 1.64e-6),
+//! K2/K1 and K3/K2 over 6 decades, amplitudes 10 kPa - 1 MPa, periods 0.05 - 50 s, square and
+//! trapezoid inputs, fixed cycles and steady-state mode, with and without Anderson
+//! acceleration; many cases miss events. Skips only without an adapter and without
+//! SOFTSWEEP_REQUIRE_GPU (CI sets it and runs this on lavapipe).
+
+mod common;
+use common::{gpu_context, Rng};
+use softsweep::method::Method;
+use softsweep::model::{FlowLaw, WaveKind, Waveform};
+use softsweep::scene::Case;
+use softsweep::sim::{run_case, Outcome, Precision, Status};
+
+fn cases(n: usize, flow: FlowLaw, kind: WaveKind, seed: u64) -> Vec<Case> {
+    let mut r = Rng(seed);
+    let k1 = 1.64e-6;
+    (0..n)
+        .map(|i| {
+            let mut p = common::paper();
+            // K2/K1 and K3/K2 log-uniform over 6 decades; every 10th case at an end.
+            let (r2, r3) = match i % 10 {
+                0 => (1e-6, 1e-6 * r.next()), // K3 down to 1e-12 and below
+                1 => (1.0, 1.0),              // K2 = K3 = K1
+                _ => (10f64.powf(-6.0 * r.next()), 10f64.powf(-6.0 * r.next())),
+            };
+            p.k = vec![k1, k1 * r2, (k1 * r2 * r3).max(1e-13)];
+            let amp = 1e4 * 100f64.powf(r.next());
+            let period = 0.05 * 1000f64.powf(r.next());
+            p.input = match kind {
+                WaveKind::Square => Waveform { kind, low: 0.0, high: amp, period, duty: 0.5, rise: 0.0 },
+                _ => Waveform { kind, low: 0.0, high: amp, period, duty: 0.5, rise: 0.05 * period },
+            };
+            p.flow = flow;
+            let mut solver = common::solver(Method::Rodas4 { rtol: 1e-9, atol: 1e-11 });
+            solver.max_cycles = 30;
+            solver.steady_tol = 1e-9;
+            solver.cycles = if i % 5 == 0 { Some(3) } else { None };
+            solver.accelerate = i % 2 == 0;
+            Case { robot: p, events: common::events(3), solver }
+        })
+        .collect()
+}
+
+fn count() -> usize {
+    std::env::var("SOFTSWEEP_PARITY_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(500)
+}
+
+/// Compare outcomes: statuses identical, J within `tj` (absolute) or `rj` (relative), event
+/// times within `tt`, except slow crossings: a nearly shut valve fills its actuator over
+/// seconds, and the same state error then moves the crossing further; at most 1 % of the events
+/// may exceed `tt`, and none `tt` times the period (in s) for periods over 1 s. Returns the worst
+/// J and event differences.
+///
+/// Statuses must be identical, except (f32 only, `borderline`) where one side ended at the
+/// cycle cap with a residual within a factor 1.5 of the steady-state tolerance (then which
+/// side of the threshold rounding puts the residual decides the status); at most 1 % of them.
+#[allow(clippy::too_many_arguments)]
+fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, steady_floor: f64) -> (f64, f64) {
+    let (mut wj, mut wt) = (0.0f64, 0.0f64);
+    let (mut events, mut beyond, mut borderline) = (0, 0, 0);
+    for (k, ((c, g), r)) in cs.iter().zip(gpu).zip(cpu).enumerate() {
+        let what = || format!("{name} case {k}: K {:?} amp {:.0} Pa period {:.3} s cycles {:?}: gpu {:?} {} | cpu {:?} {}", c.robot.k, c.robot.input.high, c.robot.input.period, c.solver.cycles, g.status, g.message, r.status, r.message);
+        if g.status != r.status {
+            let tol = c.solver.steady_tol.max(steady_floor);
+            let at_cap = |o: &Outcome| o.status == Status::NoSteadyState && o.cycle_residual <= 1.5 * tol;
+            assert!(steady_floor > 1e-12 && (at_cap(g) || at_cap(r)), "{}", what());
+            eprintln!("borderline: {}", what());
+            borderline += 1;
+            continue;
+        }
+        if r.status.has_objective() {
+            let d = (g.j_vol - r.j_vol).abs();
+            wj = wj.max(d);
+            assert!(d <= tj.max(rj * r.j_vol.abs()), "J gpu {} cpu {} ({d:e}); {}", g.j_vol, r.j_vol, what());
+            for (a, b) in [(g.t_b, r.t_b), (g.t_c, r.t_c), (g.t_e, r.t_e), (g.t_f, r.t_f)] {
+                assert_eq!(a.is_some(), b.is_some(), "event presence; {}", what());
+                if let (Some(a), Some(b)) = (a, b) {
+                    wt = wt.max((a - b).abs());
+                    events += 1;
+                    if (a - b).abs() > tt {
+                        beyond += 1;
+                    }
+                    assert!((a - b).abs() <= tt * c.robot.input.period.max(1.0), "event {a} vs {b}; {}", what());
+                }
+            }
+        }
+    }
+    assert!(beyond * 100 <= events, "{name}: {beyond} of {events} event times differ by more than {tt:e} s");
+    assert!(borderline * 100 <= cs.len(), "{name}: {borderline} borderline status flips");
+    eprintln!("{name}: {beyond} of {events} event times beyond {tt:e} s");
+    (wj, wt)
+}
+
+#[test]
+fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
+    let Some(ctx) = gpu_context() else { return };
+    if !ctx.f64 {
+        eprintln!("SKIP: adapter {} has no f64", ctx.adapter);
+        return;
+    }
+    let n = count();
+    let mut missing = 0;
+    for (kind, seed) in [(WaveKind::Square, 1), (WaveKind::Trapezoid, 2)] {
+        let cs = cases(n, FlowLaw::Sqrt, kind, seed);
+        let gpu = ctx.run_rodas4(&cs, true).unwrap();
+        let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
+        missing += cpu.iter().filter(|o| o.status == Status::EventMissing).count();
+        let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
+        eprintln!("f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
+    }
+    assert!(missing > n / 10, "the sample must include cases with missing events ({missing})");
+}
+
+#[test]
+fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
+    let Some(ctx) = gpu_context() else { return };
+    // The f32 kernel on the laminar-regularised law (p_t = 10 Pa): on the pure sqrt law the f32
+    // Rosenbrock steps are limited by rounding noise in the error estimate (500x the f64 steps
+    // on the CPU as well; docs/PERFORMANCE.md), which makes 1,000 cases too slow for lavapipe.
+    let n = count();
+    for (kind, seed) in [(WaveKind::Square, 3), (WaveKind::Trapezoid, 4)] {
+        let cs = cases(n, FlowLaw::Piecewise { p_t: 10.0 }, kind, seed);
+        let gpu = ctx.run_rodas4(&cs, false).unwrap();
+        let cpu32: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
+        let cpu64: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
+        // Against the CPU in f32 (same algorithm, same precision): statuses identical.
+        let (wj32, wt32) = compare(&format!("f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu32, 1e-6, 1e-3, 1e-4, 64.0 * f32::EPSILON as f64 / 2.0);
+        // Against the f64 reference, where both end with the same status (they need not: the
+        // steady-state tolerance cannot be tighter than 64 u, 3.8e-6 in f32 against 1e-9 here):
+        // J within 1e-3 relative or 1e-6 absolute; event times within 1e-4 s, except slow
+        // crossings (a nearly shut valve fills its actuator over seconds, and an f32 state error
+        // of 1e-6 moves such a crossing by more): at least 99 % of them, all within 1e-3 period.
+        let mut worst = (0.0f64, 0.0f64);
+        let (mut differ, mut events, mut slow) = (0, 0, 0);
+        for ((g, r), c) in gpu.iter().zip(&cpu64).zip(&cs) {
+            if g.status != r.status {
+                differ += 1;
+                continue;
+            }
+            if r.status.has_objective() {
+                let d = (g.j_vol - r.j_vol).abs();
+                worst.0 = worst.0.max(d);
+                assert!(d <= 1e-6f64.max(1e-3 * r.j_vol.abs()), "f32 vs f64: J {} vs {} K {:?}", g.j_vol, r.j_vol, c.robot.k);
+                for (a, b) in [(g.t_b, r.t_b), (g.t_c, r.t_c), (g.t_e, r.t_e), (g.t_f, r.t_f)] {
+                    if let (Some(a), Some(b)) = (a, b) {
+                        events += 1;
+                        worst.1 = worst.1.max((a - b).abs());
+                        if (a - b).abs() > 1e-4 {
+                            slow += 1;
+                        }
+                        assert!((a - b).abs() <= 1e-3 * c.robot.input.period, "f32 vs f64 event {a} vs {b}, K {:?}, period {}", c.robot.k, c.robot.input.period);
+                    }
+                }
+            }
+        }
+        assert!(slow * 100 <= events, "{slow} of {events} event times differ by more than 1e-4 s");
+        assert!(differ * 4 <= n, "statuses differ from f64 in {differ} of {n} cases");
+        eprintln!("f32 {kind:?}: {n} cases; vs cpu f32 worst |dJ| {wj32:.2e} |dt| {wt32:.2e} s; vs cpu f64 worst |dJ| {:.2e} |dt| {:.2e} s, statuses differ in {differ}, {slow} of {events} events beyond 1e-4 s", worst.0, worst.1);
+    }
+}
