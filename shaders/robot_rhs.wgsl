@@ -1,6 +1,6 @@
 // Right-hand side of the serial robot (seed 000 eq. 1/21) for a batch of states: one
-// invocation evaluates f(x) for one state. The first GPU slice (issue 3 builds the integrators
-// on it). Specialised by text substitution in src/backend/gpu.rs:
+// invocation evaluates f(x) for one state (the integrator kernels share its model
+// functions through robot_common.wgsl). Specialised by text substitution in src/backend/gpu.rs:
 //   REAL = f32 | f64 (phi and pressure come from robot_common.wgsl), N_SEG = segments, ORDER = polynomial order, LAW = 0 sqrt | 1 piecewise |
 //   2 smooth. Only + - * / sqrt are used (f64 transcendentals are unreliable on some drivers).
 // Parameter layout (array<REAL>), written by Robot::gpu_params:

@@ -190,13 +190,19 @@ fn run_gpu_robot(
     f64_: bool,
     progress: &dyn Fn(usize),
 ) -> Result<Vec<crate::sim::Outcome>, Error> {
-    const CHUNK: usize = 100_000;
+    // At most 100,000 cases a batch, fewer where the adapter's limits say so: per case the
+    // largest binding holds max(inputs 2N + N order + 13 + 4 pieces, state 6N + 24) values of
+    // 8 bytes (shaders/robot_rodas.wgsl; the rk4 kernel needs less).
+    let nseg = scene.base.n();
+    let order = scene.base.accumulators.iter().map(|a| a.coefficients.len()).max().unwrap_or(1);
+    let per_case = (2 * nseg + nseg * order + 13 + 16).max(6 * nseg + 24) * 8;
+    let chunk = ctx.max_cases(per_case).min(100_000);
     let n = scene.case_count();
     let mut out: Vec<Option<crate::sim::Outcome>> = vec![None; n];
     let mut done = 0;
     let mut start = 0;
     while start < n {
-        let end = (start + CHUNK).min(n);
+        let end = (start + chunk).min(n);
         let mut idx = vec![];
         let mut cases = vec![];
         for i in start..end {

@@ -2,7 +2,7 @@
 //!
 //! The pipeline is visible in the modules: [`scene`] (parse + validate) -> [`model`]
 //! (equations) -> [`method`] (integrators) -> [`sim`] (one case: cycles, events, objective)
-//! -> [`backend`] (cpu; gpu in a later issue) -> [`output`] (csv, json).
+//! -> [`backend`] (cpu via rayon; gpu via wgpu) -> [`output`] (csv, json).
 #![warn(missing_docs)]
 
 pub mod method;

@@ -254,3 +254,15 @@ fn free_uniform_matches_the_wgsl_struct() {
         assert_eq!(rust.map(|p| (p - base) as u32).to_vec(), offsets);
     }
 }
+
+#[test]
+fn a_lost_device_is_an_error_not_a_panic() {
+    let Some(ctx) = context() else { return };
+    ctx.destroy();
+    let mut c = softsweep::scene::Scene::default_scene().params(0).resolve();
+    c.solver.cycles = Some(1);
+    let e = ctx.run_rodas4(std::slice::from_ref(&c), false).unwrap_err();
+    assert!(e.to_string().contains("lost") || e.to_string().contains("destroyed"), "{e}");
+    let fs = softsweep::scene::free::FreeScene::from_str(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
+    assert!(ctx.free_evaluate(&fs, &[0, 1], false).is_err());
+}

@@ -1,6 +1,10 @@
-//! GPU adapters and the wgpu context. Provides adapter discovery (`softsweep devices`) and the
-//! first kernel, the robot right-hand side for a batch of states (shaders/robot_rhs.wgsl),
-//! checked against the CPU reference; the integrator kernels come with issue 3.
+//! GPU adapters and the wgpu context (created once, reused): adapter discovery (`softsweep
+//! devices`), one pipeline, dispatch and readback path, faults and device loss as
+//! [`GpuError`]s, and the kernels with the layouts they own: the robot right-hand side
+//! (shaders/robot_rhs.wgsl), whole robot cases with RK4 (shaders/robot_rk4.wgsl) and RODAS4
+//! (shaders/robot_rodas.wgsl), time-sliced, and the FREE geometry (shaders/free.wgsl, uniform
+//! block [`FreeUniform`]). Every kernel is specialised to its batch by text substitution and
+//! checked against the CPU reference in tests/gpu.rs, tests/gpu_parity.rs and tests/free.rs.
 
 /// What an adapter offers, as `softsweep devices` reports it.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -165,7 +169,7 @@ pub enum GpuError {
     Validation(String),
     /// The driver cut a shader loop short (lavapipe bounds every loop to 65,535 iterations);
     /// detected from the step count, never returned as a result.
-    #[error("case {case}: the GPU driver stopped the integration early ({steps} steps, {expected} expected); long cases need time-sliced dispatches (issue 3)")]
+    #[error("case {case}: the GPU driver stopped the integration early ({steps} steps, {expected} expected); long cases need time-sliced dispatches")]
     Truncated {
         /// Case index in the batch.
         case: usize,
@@ -174,18 +178,25 @@ pub enum GpuError {
         /// Steps the completed cycles must have taken.
         expected: u64,
     },
-    /// The cases cannot run on the GPU (yet).
+    /// The cases cannot run on the GPU.
     #[error("not supported on the GPU: {0}")]
     Unsupported(String),
     /// Mapping the result buffer failed.
     #[error("GPU readback failed: {0}")]
     Readback(String),
+    /// The driver reported an uncaptured error or lost the device (a reset, a watchdog, a
+    /// removed GPU); the context cannot be used any more.
+    #[error("{0}; no results from this run are used (rerun, or use --backend cpu)")]
+    Lost(String),
 }
 
 /// A wgpu device and queue, created once and reused.
 pub struct GpuContext {
     device: wgpu::Device,
     queue: wgpu::Queue,
+    /// The first uncaptured error or device loss the driver reported (wgpu's default is to
+    /// panic on them); every GPU call checks it and returns [`GpuError::Lost`].
+    fault: std::sync::Arc<std::sync::Mutex<Option<String>>>,
     /// Adapter name.
     pub adapter: String,
     /// Whether f64 shaders can run.
@@ -210,11 +221,52 @@ impl GpuContext {
             ..Default::default()
         };
         let (device, queue) = pollster::block_on(adapter.request_device(&dd)).map_err(|e| GpuError::Device(e.to_string()))?;
-        Ok(GpuContext { device, queue, adapter: name, f64 })
+        let fault = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let record = |f: &std::sync::Arc<std::sync::Mutex<Option<String>>>, m: String| {
+            if let Ok(mut g) = f.lock() {
+                g.get_or_insert(m);
+            }
+        };
+        {
+            let f = fault.clone();
+            device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| record(&f, format!("GPU error: {e}"))));
+            let f = fault.clone();
+            device.set_device_lost_callback(move |reason, msg| record(&f, format!("GPU device lost ({reason:?}): {msg}")));
+        }
+        Ok(GpuContext { device, queue, fault, adapter: name, f64 })
+    }
+
+    /// The recorded fault, if any, as an error.
+    fn check(&self) -> Result<(), GpuError> {
+        match self.fault.lock().ok().and_then(|g| g.clone()) {
+            Some(m) => Err(GpuError::Lost(m)),
+            None => Ok(()),
+        }
+    }
+
+    /// Destroy the device now (what a driver reset does to a running sweep); every later call
+    /// on this context returns [`GpuError::Lost`]. A new context needs [`GpuContext::new`].
+    pub fn destroy(&self) {
+        self.device.destroy();
+        let _ = self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None });
+        if let Ok(mut g) = self.fault.lock() {
+            g.get_or_insert_with(|| "GPU device destroyed".to_string());
+        }
+    }
+
+    /// Cases per dispatch for kernels that keep `bytes_per_case` bytes in their largest
+    /// binding: within the storage binding and buffer limits and 65,535 workgroups of 64.
+    pub fn max_cases(&self, bytes_per_case: usize) -> usize {
+        let lim = self.device.limits();
+        let by_groups = lim.max_compute_workgroups_per_dimension as usize * 64;
+        let by_binding = lim.max_storage_buffer_binding_size as usize / bytes_per_case.max(1);
+        let by_buffer = lim.max_buffer_size as usize / bytes_per_case.max(1);
+        by_groups.min(by_binding).min(by_buffer).max(1)
     }
 
     /// Compile a compute pipeline (entry `main`), turning validation errors into values.
     fn pipeline(&self, src: String) -> Result<wgpu::ComputePipeline, GpuError> {
+        self.check()?;
         // SOFTSWEEP_DUMP_WGSL=DIR writes every specialised kernel there (for debugging shaders).
         if let Some(dir) = std::env::var_os("SOFTSWEEP_DUMP_WGSL") {
             let name = format!("kernel-{:016x}.wgsl", src.bytes().fold(0xcbf29ce484222325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3)));
@@ -240,12 +292,14 @@ impl GpuContext {
     /// The one readback helper: map a MAP_READ buffer after the queued work and return its
     /// values as f64.
     fn read_back(&self, b: &wgpu::Buffer, f64_: bool) -> Result<Vec<f64>, GpuError> {
+        self.check()?;
         let slice = b.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
         self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).map_err(|e| GpuError::Readback(e.to_string()))?;
+        self.check()?;
         rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
         let out = {
             let view = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?;
@@ -752,11 +806,7 @@ impl GpuContext {
     /// Cases per FREE dispatch: within 65,535 workgroups of 64 and the adapter's storage
     /// binding size for the full-output stride.
     fn free_chunk(&self, f64_: bool) -> usize {
-        let lim = self.device.limits();
-        let by_groups = lim.max_compute_workgroups_per_dimension as usize * 64;
-        let by_binding = lim.max_storage_buffer_binding_size as usize / (FREE_FULL_STRIDE * if f64_ { 8 } else { 4 });
-        let by_buffer = lim.max_buffer_size as usize / (FREE_FULL_STRIDE * if f64_ { 8 } else { 4 });
-        by_groups.min(by_binding).min(by_buffer).max(64)
+        self.max_cases(FREE_FULL_STRIDE * if f64_ { 8 } else { 4 }).max(64)
     }
 
     fn free_setup(&self, scene: &crate::scene::free::FreeScene, f64_: bool) -> Result<(wgpu::ComputePipeline, wgpu::Buffer, FreeUniform), GpuError> {

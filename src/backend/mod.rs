@@ -1,5 +1,5 @@
 //! Backends evaluate many cases. `cpu` runs the f64/f32 reference on all cores (rayon); `gpu`
-//! runs the WGSL kernels through wgpu (fixed-step RK4 so far; the adaptive kernels are issue 3).
+//! runs the WGSL kernels through wgpu (robot cases with rk4 and rodas4; FREE geometry).
 
 pub mod cpu;
 pub mod gpu;
@@ -11,6 +11,6 @@ pub enum BackendChoice {
     Auto,
     /// The CPU reference (rayon).
     Cpu,
-    /// The WGSL kernels (scenes with method rk4 so far).
+    /// The WGSL kernels (robot scenes with method rk4 or rodas4, and FREE scenes).
     Gpu,
 }

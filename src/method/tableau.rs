@@ -1,5 +1,6 @@
 //! Method coefficients, written once. The CPU integrators read these tables; the WGSL kernels
-//! (issue 3) are generated from the same tables, so the two paths cannot drift apart.
+//! (robot_rk4.wgsl's weights, robot_rodas.wgsl's stage code) are generated from the same
+//! tables, so the two paths cannot drift apart.
 
 /// An explicit Runge-Kutta method with an optional embedded error estimate and an optional
 /// continuous extension ("dense output").
