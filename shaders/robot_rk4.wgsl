@@ -56,51 +56,6 @@ fn is_finite(x: REAL) -> bool {
     return abs(x) <= REAL(MAX_REAL);
 }
 
-// Hermite interpolant of component i at theta: r0 + th (r1 + (1-th)(r2 + th r3)).
-fn herm(r0: REAL, r1: REAL, r2: REAL, r3: REAL, th: REAL) -> REAL {
-    return r0 + th * (r1 + (REAL(1.0) - th) * (r2 + th * r3));
-}
-
-// First crossing in (0, 1] of the interpolant through `level` in direction `dir`; < 0: none.
-fn crossing(r0: REAL, r1: REAL, r2: REAL, r3: REAL, level: REAL, dir: REAL) -> REAL {
-    var a = REAL(0.0);
-    var b = REAL(1.0);
-    var ga = dir * (herm(r0, r1, r2, r3, a) - level);
-    var gb = dir * (herm(r0, r1, r2, r3, b) - level);
-    if (!(ga < REAL(0.0) && gb >= REAL(0.0))) {
-        return REAL(-1.0);
-    }
-    if (gb == REAL(0.0)) {
-        return b;
-    }
-    let tol = REAL(ROOT_TOL);
-    for (var it = 0; it < 100; it = it + 1) {
-        var m = (a * gb - b * ga) / (gb - ga);
-        if (!(m > a && m < b)) {
-            m = (a + b) * REAL(0.5);
-        }
-        let gm = dir * (herm(r0, r1, r2, r3, m) - level);
-        if (gm == REAL(0.0)) {
-            return m;
-        }
-        if (gm < REAL(0.0)) {
-            let k = REAL(1.0) - gm / ga;
-            gb = select(gb * REAL(0.5), gb * k, k > REAL(0.0));
-            a = m;
-            ga = gm;
-        } else {
-            let k = REAL(1.0) - gm / gb;
-            ga = select(ga * REAL(0.5), ga * k, k > REAL(0.0));
-            b = m;
-            gb = gm;
-        }
-        if (b - a <= tol * (REAL(1.0) + b)) {
-            break;
-        }
-    }
-    return b;
-}
-
 // Time slicing: each dispatch advances every unfinished case by at most STEP_BUDGET steps;
 // the state lives in `st` between dispatches (lavapipe bounds shader loops, and desktop
 // watchdogs reset long dispatches). State layout per case (stride ST_STRIDE):
@@ -227,13 +182,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let d = y1[comp] - y[comp];
             let r2 = h * f0[comp] - d;
             let r3 = d - h * f1[comp] - r2;
-            let th = crossing(y[comp], d, r2, r3, level, dir);
+            let th = crossing(y[comp], d, r2, r3, REAL(0.0), level, dir, REAL(ROOT_TOL));
             if (th >= REAL(0.0)) {
                 let de = y1[EXTu] - y[EXTu];
                 let e2 = h * f0[EXTu] - de;
                 let e3 = de - h * f1[EXTu] - e2;
                 ev[2u * e] = t_off + (ta + th * h);
-                ev[2u * e + 1u] = herm(y[EXTu], de, e2, e3, th);
+                ev[2u * e + 1u] = herm(y[EXTu], de, e2, e3, REAL(0.0), th);
             }
         }
         y = y1;

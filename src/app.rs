@@ -71,15 +71,15 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
         scene.set_method(m)?;
     }
     scene.apply_overrides(&opt.sets)?;
-    // The GPU kernels: fixed-step RK4 and adaptive RODAS4 (the default); rodas3 and dopri5 run
+    // The GPU kernels: fixed-step RK4, adaptive DOPRI5 and RODAS4 (the default); rodas3 runs
     // on the CPU only.
-    let on_gpu = matches!(scene.base.method.as_str(), "rk4" | "rodas4");
+    let on_gpu = matches!(scene.base.method.as_str(), "rk4" | "rodas4" | "dopri5");
     let gpu = match opt.backend {
         BackendChoice::Cpu => None,
         BackendChoice::Gpu => {
             if !on_gpu {
                 return Err(Error::Unsupported(format!(
-                    "--backend gpu: method {} does not run on the GPU (rk4 and rodas4 do: --method rodas4); use --backend cpu",
+                    "--backend gpu: method {} does not run on the GPU (rk4, dopri5 and rodas4 do: --method rodas4); use --backend cpu",
                     scene.base.method
                 )));
             }
@@ -192,7 +192,7 @@ fn run_gpu_robot(
 ) -> Result<Vec<crate::sim::Outcome>, Error> {
     // At most 100,000 cases a batch, fewer where the adapter's limits say so: per case the
     // largest binding holds max(inputs 2N + N order + 13 + 4 pieces, state 6N + 24) values of
-    // 8 bytes (shaders/robot_rodas.wgsl; the rk4 kernel needs less).
+    // 8 bytes (shaders/robot_adaptive.wgsl; the rk4 kernel needs less).
     let nseg = scene.base.n();
     let order = scene.base.accumulators.iter().map(|a| a.coefficients.len()).max().unwrap_or(1);
     let per_case = (2 * nseg + nseg * order + 13 + 16).max(6 * nseg + 24) * 8;
@@ -222,6 +222,7 @@ fn run_gpu_robot(
         }
         let res = match scene.base.method.as_str() {
             "rk4" => ctx.run_rk4(&cases, f64_),
+            "dopri5" => ctx.run_dopri5(&cases, f64_),
             _ => ctx.run_rodas4(&cases, f64_),
         }
         .map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;

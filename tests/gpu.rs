@@ -224,9 +224,9 @@ mod cli {
                 assert!((c.0 - g.0).abs() <= 1e-6f64.max(1e-3 * c.0.abs()), "f32: cpu {} gpu {}", c.0, g.0);
             }
         }
-        // dopri5 and rodas3 do not run on the GPU: a clear error, nothing written.
+        // rodas3 does not run on the GPU: a clear error, nothing written.
         let out = dir.path().join("refused");
-        let r = Command::new(bin()).args(["run", "--backend", "gpu", "--method", "dopri5", "-q", "--out", out.to_str().unwrap()]).output().unwrap();
+        let r = Command::new(bin()).args(["run", "--backend", "gpu", "--method", "rodas3", "-q", "--out", out.to_str().unwrap()]).output().unwrap();
         assert_eq!(r.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&r.stderr).contains("does not run on the GPU"), "{}", String::from_utf8_lossy(&r.stderr));
         assert!(!out.exists());
@@ -265,4 +265,25 @@ fn a_lost_device_is_an_error_not_a_panic() {
     assert!(e.to_string().contains("lost") || e.to_string().contains("destroyed"), "{e}");
     let fs = softsweep::scene::free::FreeScene::from_str(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
     assert!(ctx.free_evaluate(&fs, &[0, 1], false).is_err());
+}
+
+#[test]
+fn default_scene_on_the_gpu_finds_the_cpu_optimum() {
+    if context().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut best = vec![];
+    for b in ["cpu", "gpu"] {
+        let out = dir.path().join(b);
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_softsweep")).args(["run", "--backend", b, "-q", "--out", out.to_str().unwrap()]).output().unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["backend"], b);
+        best.push(s);
+    }
+    assert_eq!(best[0]["best"]["case"], best[1]["best"]["case"], "optimum: cpu {} gpu {}", best[0]["best"], best[1]["best"]);
+    let (a, b) = (best[0]["best"]["j_vol"].as_f64().unwrap(), best[1]["best"]["j_vol"].as_f64().unwrap());
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    assert_eq!(best[0]["status_counts"], best[1]["status_counts"]);
 }

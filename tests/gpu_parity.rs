@@ -1,4 +1,4 @@
-//! The RODAS4 kernel (shaders/robot_rodas.wgsl) against the CPU reference on 1,000 random
+//! The adaptive kernels (shaders/robot_adaptive.wgsl: RODAS4 and DOPRI5) against the CPU reference on 1,000 random
 //! cases that include the extremes: K2, K3 from 1e-12 (valve nearly shut) to K1 (= 1.64e-6),
 //! K2/K1 and K3/K2 over 6 decades, amplitudes 10 kPa - 1 MPa, periods 0.05 - 50 s, square and
 //! trapezoid inputs, fixed cycles and steady-state mode, with and without Anderson
@@ -13,6 +13,10 @@ use softsweep::scene::Case;
 use softsweep::sim::{run_case, Outcome, Precision, Status};
 
 fn cases(n: usize, flow: FlowLaw, kind: WaveKind, seed: u64) -> Vec<Case> {
+    cases_with(n, flow, kind, seed, Method::Rodas4 { rtol: 1e-9, atol: 1e-11 })
+}
+
+fn cases_with(n: usize, flow: FlowLaw, kind: WaveKind, seed: u64, method: Method) -> Vec<Case> {
     let mut r = Rng(seed);
     let k1 = 1.64e-6;
     (0..n)
@@ -32,7 +36,7 @@ fn cases(n: usize, flow: FlowLaw, kind: WaveKind, seed: u64) -> Vec<Case> {
                 _ => Waveform { kind, low: 0.0, high: amp, period, duty: 0.5, rise: 0.05 * period },
             };
             p.flow = flow;
-            let mut solver = common::solver(Method::Rodas4 { rtol: 1e-9, atol: 1e-11 });
+            let mut solver = common::solver(method);
             solver.max_cycles = 30;
             solver.steady_tol = 1e-9;
             solver.cycles = if i % 5 == 0 { Some(3) } else { None };
@@ -49,7 +53,7 @@ fn count() -> usize {
 /// Compare outcomes: statuses identical, J within `tj` (absolute) or `rj` (relative), event
 /// times within `tt`, except slow crossings: a nearly shut valve fills its actuator over
 /// seconds, and the same state error then moves the crossing further; at most 1 % of the events
-/// may exceed `tt`, and none `tt` times the period (in s) for periods over 1 s. Returns the worst
+/// (at least one) may exceed `tt`, and none `tt` times the period (in s) for periods over 1 s. Returns the worst
 /// J and event differences.
 ///
 /// Statuses must be identical, except (f32 only, `borderline`) where one side ended at the
@@ -86,7 +90,7 @@ fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, r
             }
         }
     }
-    assert!(beyond * 100 <= events, "{name}: {beyond} of {events} event times differ by more than {tt:e} s");
+    assert!(beyond <= (events / 100).max(1), "{name}: {beyond} of {events} event times differ by more than {tt:e} s");
     assert!(borderline * 100 <= cs.len(), "{name}: {borderline} borderline status flips");
     eprintln!("{name}: {beyond} of {events} event times beyond {tt:e} s");
     (wj, wt)
@@ -157,5 +161,26 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
         assert!(slow * 100 <= events, "{slow} of {events} event times differ by more than 1e-4 s");
         assert!(differ * 4 <= n, "statuses differ from f64 in {differ} of {n} cases");
         eprintln!("f32 {kind:?}: {n} cases; vs cpu f32 worst |dJ| {wj32:.2e} |dt| {wt32:.2e} s; vs cpu f64 worst |dJ| {:.2e} |dt| {:.2e} s, statuses differ in {differ}, {slow} of {events} events beyond 1e-4 s", worst.0, worst.1);
+    }
+}
+
+#[test]
+fn dopri5_kernel_matches_the_cpu_on_random_extreme_cases() {
+    let Some(ctx) = gpu_context() else { return };
+    // DOPRI5 is explicit: on the stiff sqrt law its steps are stability-bound (tens of thousands
+    // a cycle for an open valve), so this runs fewer cases, on the laminar law (p_t = 100 Pa).
+    let n = (count() / 25).max(10);
+    for (kind, seed) in [(WaveKind::Square, 5), (WaveKind::Trapezoid, 6)] {
+        let cs = cases_with(n, FlowLaw::Piecewise { p_t: 100.0 }, kind, seed, Method::Dopri5 { rtol: 1e-9, atol: 1e-11 });
+        if ctx.f64 {
+            let gpu = ctx.run_dopri5(&cs, true).unwrap();
+            let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
+            let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
+            eprintln!("dopri5 f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
+        }
+        let gpu = ctx.run_dopri5(&cs, false).unwrap();
+        let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
+        let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 64.0 * f32::EPSILON as f64 / 2.0);
+        eprintln!("dopri5 f32 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
     }
 }

@@ -2,7 +2,7 @@
 //! devices`), one pipeline, dispatch and readback path, faults and device loss as
 //! [`GpuError`]s, and the kernels with the layouts they own: the robot right-hand side
 //! (shaders/robot_rhs.wgsl), whole robot cases with RK4 (shaders/robot_rk4.wgsl) and RODAS4
-//! (shaders/robot_rodas.wgsl), time-sliced, and the FREE geometry (shaders/free.wgsl, uniform
+//! (shaders/robot_adaptive.wgsl), time-sliced, and the FREE geometry (shaders/free.wgsl, uniform
 //! block [`FreeUniform`]). Every kernel is specialised to its batch by text substitution and
 //! checked against the CPU reference in tests/gpu.rs, tests/gpu_parity.rs and tests/free.rs.
 
@@ -64,7 +64,7 @@ pub const STEP_BUDGET: u32 = 2048;
 /// Step attempts per case and dispatch of the RODAS4 kernel (each attempt is 6 stages).
 pub const RODAS_BUDGET: u32 = 512;
 
-/// The stage code of a Rosenbrock step for shaders/robot_rodas.wgsl, generated from the
+/// The stage code of a Rosenbrock step for shaders/robot_adaptive.wgsl, generated from the
 /// tableau (KPP form, as method::rosenbrock::stage_solve evaluates it, term by term in the same
 /// order): inputs y, f0, ft, lu, h, inv_h, t; outputs y1 and the error estimate er.
 fn rodas_stages(tab: &crate::method::tableau::RosenbrockTableau, lit: &dyn Fn(f64) -> String) -> String {
@@ -108,6 +108,32 @@ fn rodas_stages(tab: &crate::method::tableau::RosenbrockTableau, lit: &dyn Fn(f6
         }
     }
     s += &format!("{ind}}}\n");
+    s
+}
+
+/// The stage code of an explicit Runge-Kutta step for shaders/robot_adaptive.wgsl, generated from
+/// the tableau as method::explicit::adaptive evaluates it (stage sums with a h, then b h, e h
+/// and the dense weights d h): inputs y, f0, h, t; outputs k0..k{s-1}, y1, er, r4.
+fn explicit_stages(tab: &crate::method::tableau::ExplicitTableau, lit: &dyn Fn(f64) -> String) -> String {
+    let ind = "            ";
+    let mut s = format!("{ind}let k0 = f0;\n");
+    for st in 1..tab.stages {
+        s += &format!("{ind}yt = y;\n");
+        for (j, &a) in tab.a[st].iter().enumerate() {
+            if a != 0.0 {
+                s += &format!("{ind}{{ let aa = REAL({}) * h; for (var i = 0u; i < N; i = i + 1u) {{ yt[i] = yt[i] + aa * k{j}[i]; }} }}\n", lit(a));
+            }
+        }
+        s += &format!("{ind}let k{st} = rhs(t + REAL({}) * h, yt);\n", lit(tab.c[st]));
+    }
+    for (name, w, init) in [("y1", tab.b, "y[i]"), ("er", tab.e, "REAL(0.0)"), ("r4", tab.d, "REAL(0.0)")] {
+        s += &format!("{ind}for (var i = 0u; i < N; i = i + 1u) {{ {name}[i] = {init}; }}\n");
+        for (st, &c) in w.iter().enumerate() {
+            if c != 0.0 {
+                s += &format!("{ind}{{ let ww = REAL({}) * h; for (var i = 0u; i < N; i = i + 1u) {{ {name}[i] = {name}[i] + ww * k{st}[i]; }} }}\n", lit(c));
+            }
+        }
+    }
     s
 }
 
@@ -551,11 +577,22 @@ impl GpuContext {
             .collect())
     }
 
-    /// Whole cases with adaptive RODAS4 (shaders/robot_rodas.wgsl), one invocation per case,
+    /// Whole cases with adaptive RODAS4 (shaders/robot_adaptive.wgsl, METHOD 0), one invocation per case,
     /// time-sliced: each dispatch makes at most [`RODAS_BUDGET`] step attempts per case. The
     /// same algorithm as the CPU reference (step control, events, steady state with the stall
     /// rule and Anderson acceleration), so f64 results match it to rounding.
     pub fn run_rodas4(&self, cases: &[crate::scene::Case], f64_: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
+        self.run_adaptive(cases, f64_, false)
+    }
+
+    /// Whole cases with adaptive Dormand-Prince 5(4) (shaders/robot_adaptive.wgsl, METHOD 1), as
+    /// [`GpuContext::run_rodas4`] does with RODAS4: the CPU algorithm, Shampine's dense output
+    /// for the events.
+    pub fn run_dopri5(&self, cases: &[crate::scene::Case], f64_: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
+        self.run_adaptive(cases, f64_, true)
+    }
+
+    fn run_adaptive(&self, cases: &[crate::scene::Case], f64_: bool, dopri: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
         use crate::method::Method;
         use crate::sim::{outcome_from, CycleRecord, Status};
         if f64_ && !self.f64 {
@@ -568,8 +605,10 @@ impl GpuContext {
         let mut shape = None;
         for c in cases {
             let m = if f64_ { crate::sim::clamp_tolerances::<f64>(c.solver.method) } else { crate::sim::clamp_tolerances::<f32>(c.solver.method) };
-            let Method::Rodas4 { rtol, atol } = m else {
-                return Err(GpuError::Unsupported(format!("method {}: this kernel runs rodas4", m.name())));
+            let (rtol, atol) = match m {
+                Method::Rodas4 { rtol, atol } if !dopri => (rtol, atol),
+                Method::Dopri5 { rtol, atol } if dopri => (rtol, atol),
+                _ => return Err(GpuError::Unsupported(format!("method {}: this kernel runs {}", m.name(), if dopri { "dopri5" } else { "rodas4" }))),
             };
             let (hv, pieces, key) = pack_robot(c)?;
             if *shape.get_or_insert(key) != key {
@@ -597,8 +636,14 @@ impl GpuContext {
         }
         let (_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
-        let src = kernel_source(include_str!("../../shaders/robot_rodas.wgsl"))
+        let src = kernel_source(include_str!("../../shaders/robot_adaptive.wgsl"))
             .replace("__ROSENBROCK_STAGES__", &rodas_stages(&crate::method::tableau::RODAS4, &lit))
+            .replace("__EXPLICIT_STAGES__", &explicit_stages(&crate::method::tableau::DOPRI5, &lit))
+            .replace("METHODu", if dopri { "1u" } else { "0u" })
+            .replace("EXPO_Nu", &format!("{}u", crate::method::dyadic(0.2 - 0.75 * 0.04, crate::method::DYADIC_BITS)))
+            .replace("BETA_Nu", &format!("{}u", crate::method::dyadic(0.04, crate::method::DYADIC_BITS)))
+            .replace("INIT_Nu", &format!("{}u", crate::method::dyadic(0.2, 8)));
+        let src = src
             .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
             .replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) })
             .replace("REAL", if f64_ { "f64" } else { "f32" })
@@ -617,8 +662,7 @@ impl GpuContext {
             .replace("SECANT_BELOW", &lit(crate::model::robot::SECANT_BELOW))
             .replace("GAMMA", &lit(crate::method::tableau::RODAS4.gamma));
         let out_stride = 8 + 2 * n + 6;
-        let st_stride = 6 * n + 8 + 16;
-        let s_scal = 6 * n + 8;
+        let (st_stride, s_scal) = (7 * n + 8 + 17, 7 * n + 8);
         let mut state = vec![0.0; st_stride * cases.len()];
         let mut most = 0u64;
         for (k, c) in cases.iter().enumerate() {

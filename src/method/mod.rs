@@ -324,10 +324,11 @@ pub fn initial_step<T: Real, const N: usize, S: OdeSystem<T, N>>(
         let x = T::c(0.01) / der12;
         // Order 4 (rodas4) as sqrt(sqrt(x)): the GPU kernel can only use + - * / sqrt, and
         // the same operations on both sides keep f64 results identical.
-        if order == 4 {
-            x.sqrt().sqrt()
-        } else {
-            x.powf(T::one() / T::c(order as f64))
+        match order {
+            4 => x.sqrt().sqrt(),
+            // dopri5: 1/5 as 51/256 (the GPU kernel computes the same).
+            5 => dyadic_pow(x, dyadic(0.2, 8), 8),
+            _ => x.powf(T::one() / T::c(order as f64)),
         }
     };
     let h = (T::c(100.0) * h).min(h1).min(hmax);
@@ -338,18 +339,47 @@ pub fn initial_step<T: Real, const N: usize, S: OdeSystem<T, N>>(
     }
 }
 
-/// PI step-size controller (Gustafsson; constants as in Hairer's DOPRI5).
+/// x^(num / 2^bits) for x > 0 with square roots and products only: s_k = x^(1/2^k) by repeated
+/// square roots, multiplied for the set bits of `num` from the most significant down. The
+/// GPU kernels have no reliable pow in f64, so the step controllers' fractional powers are
+/// written in this form on both paths (shaders/robot_adaptive.wgsl has the same loop).
+#[inline]
+pub fn dyadic_pow<T: Real>(x: T, num: u32, bits: u32) -> T {
+    let mut s = x;
+    let mut r = T::one();
+    for k in 1..=bits {
+        s = s.sqrt();
+        if (num >> (bits - k)) & 1 == 1 {
+            r *= s;
+        }
+    }
+    r
+}
+
+/// Bits of the dyadic exponents of [`Controller`] (x^(n / 128)).
+pub const DYADIC_BITS: u32 = 7;
+
+/// A fractional exponent as the nearest n / 2^bits.
+pub fn dyadic(p: f64, bits: u32) -> u32 {
+    (p * (1u64 << bits) as f64).round() as u32
+}
+
+/// PI step-size controller (Gustafsson; constants as in Hairer's DOPRI5, the exponents
+/// rounded to multiples of 1/128 so that they need square roots only: 0.17 -> 22/128 =
+/// 0.171875, 0.04 -> 5/128 = 0.0390625).
 #[derive(Debug, Clone, Copy)]
 pub struct Controller<T: Real> {
-    expo: T,
     beta: T,
     safe: T,
     facmin: T,
     facmax: T,
     errold: T,
     last_rejected: bool,
-    /// err^(1/root) computed without powf for root 3 and 4 (0: use powf).
+    /// err^(1/root) computed without powf for root 3 and 4 (0: the dyadic exponents).
     root: u8,
+    /// expo and beta as n / 128.
+    expo_n: u32,
+    beta_n: u32,
 }
 
 impl<T: Real> Controller<T> {
@@ -358,7 +388,6 @@ impl<T: Real> Controller<T> {
     pub fn new(est_order: u32, beta: f64) -> Self {
         let k = 1.0 / (est_order as f64 + 1.0);
         Controller {
-            expo: T::c(k - 0.75 * beta),
             beta: T::c(beta),
             safe: T::c(0.9),
             facmin: T::c(0.2),
@@ -366,6 +395,8 @@ impl<T: Real> Controller<T> {
             errold: T::c(1e-4),
             last_rejected: false,
             root: if beta == 0.0 && (est_order == 2 || est_order == 3) { est_order as u8 + 1 } else { 0 },
+            expo_n: dyadic(k - 0.75 * beta, DYADIC_BITS),
+            beta_n: dyadic(beta, DYADIC_BITS),
         }
     }
     /// Given the error norm of a step of size h, decide acceptance and propose the next h.
@@ -375,10 +406,10 @@ impl<T: Real> Controller<T> {
         let fac11 = match self.root {
             3 => e.cbrt(),
             4 => e.sqrt().sqrt(),
-            _ => e.powf(self.expo),
+            _ => dyadic_pow(e, self.expo_n, DYADIC_BITS),
         };
         if err <= T::one() {
-            let fac = if self.beta == T::zero() { fac11 } else { fac11 / self.errold.powf(self.beta) };
+            let fac = if self.beta == T::zero() { fac11 } else { fac11 / dyadic_pow(self.errold, self.beta_n, DYADIC_BITS) };
             let fac = (self.safe / fac).min(self.facmax).max(self.facmin);
             let mut hnew = h * fac;
             if self.last_rejected {

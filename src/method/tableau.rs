@@ -1,5 +1,5 @@
 //! Method coefficients, written once. The CPU integrators read these tables; the WGSL kernels
-//! (robot_rk4.wgsl's weights, robot_rodas.wgsl's stage code) are generated from the same
+//! (robot_rk4.wgsl's weights, robot_adaptive.wgsl's stage code) are generated from the same
 //! tables, so the two paths cannot drift apart.
 
 /// An explicit Runge-Kutta method with an optional embedded error estimate and an optional

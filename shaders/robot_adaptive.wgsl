@@ -1,27 +1,34 @@
-// Adaptive RODAS4 integration of whole robot cases (seed 000 eq. 21), one invocation per
-// case, state in registers: the same algorithm, operation for operation, as the CPU reference
-// (method::rosenbrock::adaptive with the chain's tridiagonal Jacobian, Thomas LU with
-// reciprocal pivots, I-controller with sqrt(sqrt(err)), initial step of Hairer & Wanner, cubic
-// Hermite dense output, Anderson-Bjorck event location, sim::run_n's steady-state rules
-// including the stall rule and Anderson(1) acceleration of the cycle map). src/backend/gpu.rs
-// specialises it by text substitution: REAL, N_SEG, ORDER, LAWu, N_PIECES, FRONTu, EXTu, REARu,
-// MIN_CYCLESu, STEP_BUDGETu, ROOT_TOL, U_ROUND, JAC_FLOOR, SECANT_BELOW, GAMMA, TINY, and the stage
-// code generated from method::tableau::RODAS4 (at the placeholder in the step). Only
+// Adaptive integration of whole robot cases (seed 000 eq. 21), one invocation per case, state in
+// registers, time-sliced across dispatches: RODAS4 (METHOD 0: linearly implicit, the chain's
+// tridiagonal Jacobian, Thomas LU with reciprocal pivots, I-controller with sqrt(sqrt(err)),
+// cubic Hermite dense output) or DOPRI5 (METHOD 1: FSAL, PI controller with the dyadic exponents
+// of method::Controller, Shampine's dense output). Each is the CPU reference operation for
+// operation (method::rosenbrock::adaptive, method::explicit::adaptive), with Anderson-Bjorck
+// event location and sim::run_n's steady-state rules (stall rule, Anderson(1) acceleration).
+// src/backend/gpu.rs specialises it by text substitution: REAL, METHODu, N_SEG, ORDER, LAWu,
+// N_PIECES, FRONTu, EXTu, REARu, MIN_CYCLESu, STEP_BUDGETu, ROOT_TOL, U_ROUND, JAC_FLOOR,
+// SECANT_BELOW, GAMMA, EXPO_Nu, BETA_Nu, INIT_Nu, TINY, MAX_REAL, and the stage code of both
+// methods generated from method::tableau (at the two placeholders in the step). Only
 // + - * / sqrt are used.
 //
 // Per-case input (array<REAL>, stride IN_STRIDE):
 //   a[N], b[N], c[N*ORDER], pt, 1/sqrt(pt), rtol, atol, cycles (0 = steady), steady_tol,
-//   stall_tol, max_cycles, max_steps, x_anchor, x_contact, accelerate, then per piece: length,
-//   u0, slope, window (0 inflate).
+//   stall_tol, max_cycles, max_steps, x_anchor, x_contact, accelerate, spare, then per piece:
+//   length, u0, slope, window (0 inflate).
 // Per-case output (array<REAL>, stride OUT_STRIDE):
 //   t_b, x_b, t_c, x_c, t_e, x_e, t_f, x_f (t < 0: not found), x_min[N], x_max[N], cycles,
 //   status (0 ok, 1 ok by the stall rule, 2 no steady state, 3 max steps, 4 step too small,
 //   5 non-finite), residual, accepted steps, rejected steps, attempts.
+// State (stride ST_STRIDE): y[N], ys[N], xmin[N], xmax[N], ev[8], ax[N], afx[N] (Anderson's
+//   previous pair), f0[N], then cycle, piece, t (< 0: piece not started), h, t_off, attempts,
+//   accepted, rejected, status (-1 running), residual, last_rejected, have_prev, hist[3],
+//   nhist, errold.
 
 @group(0) @binding(0) var<storage, read> cases: array<REAL>;
 @group(0) @binding(1) var<storage, read_write> outs: array<REAL>;
 @group(0) @binding(2) var<storage, read_write> st: array<REAL>;
 
+const METHOD: u32 = METHODu;
 const N: u32 = N_SEGu;
 const NC: u32 = ORDERu;
 const NP: u32 = N_PIECESu;
@@ -30,11 +37,8 @@ const P_SOLVER: u32 = P_PT + 2u;
 const P_PIECES: u32 = P_SOLVER + 11u;
 const IN_STRIDE: u32 = P_PIECES + 4u * NP;
 const OUT_STRIDE: u32 = 8u + 2u * N + 6u;
-// State: y[N], ys[N], xmin[N], xmax[N], ev[8], ax[N], afx[N] (Anderson's previous pair), then
-// cycle, piece, t (< 0: piece not started), h, t_off, attempts, accepted, rejected, status
-// (-1 running), residual, last_rejected, have_prev, hist[3], nhist.
-const ST_STRIDE: u32 = 6u * N + 8u + 16u;
-const S_SCAL: u32 = 6u * N + 8u;
+const ST_STRIDE: u32 = 7u * N + 8u + 17u;
+const S_SCAL: u32 = 7u * N + 8u;
 
 var<private> base: u32;
 var<private> u0: REAL;
@@ -236,7 +240,21 @@ fn h_min(t: REAL, span: REAL) -> REAL {
     return REAL(16.0) * REAL(U_ROUND) * (abs(t) + abs(span));
 }
 
-// method::initial_step with order 4 (the power 1/4 as sqrt(sqrt)).
+// x^(num / 2^bits) by square roots (method::dyadic_pow).
+fn dpow(x: REAL, num: u32, bits: u32) -> REAL {
+    var s = x;
+    var r = REAL(1.0);
+    for (var k = 1u; k <= bits; k = k + 1u) {
+        s = sqrt(s);
+        if (((num >> (bits - k)) & 1u) == 1u) {
+            r = r * s;
+        }
+    }
+    return r;
+}
+
+// method::initial_step: order 4 (rodas4) with the power 1/4 as sqrt(sqrt), order 5 (dopri5)
+// with 1/5 as 51/256.
 fn initial_step(y0: array<REAL, N_SEG>, f0: array<REAL, N_SEG>, rtol: REAL, atol: REAL, hmax: REAL) -> REAL {
     var dnf = REAL(0.0);
     var dny = REAL(0.0);
@@ -266,57 +284,17 @@ fn initial_step(y0: array<REAL, N_SEG>, f0: array<REAL, N_SEG>, rtol: REAL, atol
     let der12 = max(abs(der2), sqrt(dnf));
     var h1 = max(REAL(1e-6), abs(h) * REAL(1e-3));
     if (!(der12 <= REAL(1e-15))) {
-        h1 = sqrt(sqrt(REAL(0.01) / der12));
+        if (METHOD == 0u) {
+            h1 = sqrt(sqrt(REAL(0.01) / der12));
+        } else {
+            h1 = dpow(REAL(0.01) / der12, INIT_Nu, 8u);
+        }
     }
     let hh = min(min(REAL(100.0) * h, h1), hmax);
     if (is_finite(hh) && hh > REAL(0.0)) {
         return hh;
     }
     return min(hmax, REAL(1e-6));
-}
-
-fn herm(r0: REAL, r1: REAL, r2: REAL, r3: REAL, th: REAL) -> REAL {
-    return r0 + th * (r1 + (REAL(1.0) - th) * (r2 + th * r3));
-}
-
-// First crossing in (0, 1] of the interpolant through `level` in direction `dir`; < 0: none.
-fn crossing(r0: REAL, r1: REAL, r2: REAL, r3: REAL, level: REAL, dir: REAL) -> REAL {
-    var a = REAL(0.0);
-    var b = REAL(1.0);
-    var ga = dir * (herm(r0, r1, r2, r3, a) - level);
-    var gb = dir * (herm(r0, r1, r2, r3, b) - level);
-    if (!(ga < REAL(0.0) && gb >= REAL(0.0))) {
-        return REAL(-1.0);
-    }
-    if (gb == REAL(0.0)) {
-        return b;
-    }
-    let tol = REAL(ROOT_TOL);
-    for (var it = 0; it < 100; it = it + 1) {
-        var m = (a * gb - b * ga) / (gb - ga);
-        if (!(m > a && m < b)) {
-            m = (a + b) * REAL(0.5);
-        }
-        let gm = dir * (herm(r0, r1, r2, r3, m) - level);
-        if (gm == REAL(0.0)) {
-            return m;
-        }
-        if (gm < REAL(0.0)) {
-            let k = REAL(1.0) - gm / ga;
-            gb = select(gb * REAL(0.5), gb * k, k > REAL(0.0));
-            a = m;
-            ga = gm;
-        } else {
-            let k = REAL(1.0) - gm / gb;
-            ga = select(ga * REAL(0.5), ga * k, k > REAL(0.0));
-            b = m;
-            gb = gm;
-        }
-        if (b - a <= tol * (REAL(1.0) + b)) {
-            break;
-        }
-    }
-    return b;
 }
 
 @compute @workgroup_size(64)
@@ -343,6 +321,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let accelerate = prm(P_SOLVER + 9u) != REAL(0.0) && fixed_cycles == 0u;
     let ncyc = select(max_cycles, fixed_cycles, fixed_cycles > 0u);
     let gamma = REAL(GAMMA);
+    var f0: array<REAL, N_SEG>;
     var y: array<REAL, N_SEG>;
     var ys: array<REAL, N_SEG>;
     var xmin: array<REAL, N_SEG>;
@@ -357,6 +336,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         xmax[i] = st[sb + 3u * N + i];
         ax[i] = st[sb + 4u * N + 8u + i];
         afx[i] = st[sb + 5u * N + 8u + i];
+        f0[i] = st[sb + 6u * N + 8u + i];
     }
     for (var e = 0u; e < 8u; e = e + 1u) {
         ev[e] = st[sb + 4u * N + e];
@@ -375,6 +355,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var have_prev = st[sb + S_SCAL + 11u] != REAL(0.0);
     var hist = array<REAL, 3>(st[sb + S_SCAL + 12u], st[sb + S_SCAL + 13u], st[sb + S_SCAL + 14u]);
     var nhist = u32(st[sb + S_SCAL + 15u]);
+    var errold = st[sb + S_SCAL + 16u];
 
     var len = prm(P_PIECES + 4u * piece);
     u0 = prm(P_PIECES + 4u * piece + 1u);
@@ -382,10 +363,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var inflate = prm(P_PIECES + 4u * piece + 3u) == REAL(0.0);
     var fj: FJ;
     var ft: array<REAL, N_SEG>;
-    if (t >= REAL(0.0)) {
+    if (METHOD == 0u && t >= REAL(0.0)) {
         // Resume mid-piece: f, J and df/dt at (t, y) as the CPU holds them.
         fj = rhs_jac(t, y);
         ft = dfdt(t, y);
+        f0 = fj.f;
     }
     var budget = STEP_BUDGETu;
     loop {
@@ -400,14 +382,20 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             slope = prm(P_PIECES + 4u * piece + 2u);
             inflate = prm(P_PIECES + 4u * piece + 3u) == REAL(0.0);
             t = REAL(0.0);
-            fj = rhs_jac(REAL(0.0), y);
-            ft = dfdt(REAL(0.0), y);
-            if (!finite_vec(fj.f)) {
+            if (METHOD == 0u) {
+                fj = rhs_jac(REAL(0.0), y);
+                ft = dfdt(REAL(0.0), y);
+                f0 = fj.f;
+            } else {
+                f0 = rhs(REAL(0.0), y);
+            }
+            if (!finite_vec(f0)) {
                 status = REAL(5.0);
                 break;
             }
-            h = initial_step(y, fj.f, rtol, atol, len);
+            h = initial_step(y, f0, rtol, atol, len);
             last_rejected = false;
+            errold = REAL(1e-4);
         }
         var piece_done = len - t <= h_min(len, len);
         if (!piece_done) {
@@ -422,25 +410,37 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 break;
             }
             attempts = attempts + REAL(1.0);
-            let lu = factor(fj, REAL(1.0) / (h * gamma));
-            if (!lu.ok) {
-                rejected = rejected + REAL(1.0);
-                h = h * REAL(0.25);
-                if (h < h_min(t, len * REAL(1e-6))) {
-                    status = REAL(4.0);
-                    break;
-                }
-                continue;
-            }
-            let inv_h = REAL(1.0) / h;
-            var yt: array<REAL, N_SEG>;
-            var fs: array<REAL, N_SEG>;
-            var bb: array<REAL, N_SEG>;
             var y1: array<REAL, N_SEG>;
             var er: array<REAL, N_SEG>;
-            let f0 = fj.f;
+            var r4: array<REAL, N_SEG>;
+            var f1: array<REAL, N_SEG>;
+            var finite = true;
+            if (METHOD == 0u) {
+                let lu = factor(fj, REAL(1.0) / (h * gamma));
+                if (!lu.ok) {
+                    rejected = rejected + REAL(1.0);
+                    h = h * REAL(0.25);
+                    if (h < h_min(t, len * REAL(1e-6))) {
+                        status = REAL(4.0);
+                        break;
+                    }
+                    continue;
+                }
+                let inv_h = REAL(1.0) / h;
+                var yt: array<REAL, N_SEG>;
+                var fs: array<REAL, N_SEG>;
+                var bb: array<REAL, N_SEG>;
 __ROSENBROCK_STAGES__
-            let finite = finite_vec(y1) && finite_vec(er);
+                finite = finite_vec(y1) && finite_vec(er);
+                for (var i = 0u; i < N; i = i + 1u) {
+                    r4[i] = REAL(0.0);
+                }
+            } else {
+                var yt: array<REAL, N_SEG>;
+__EXPLICIT_STAGES__
+                f1 = k6;
+                finite = finite_vec(y1) && finite_vec(f1);
+            }
             var err = REAL(1e10);
             if (finite) {
                 var s2 = REAL(0.0);
@@ -454,26 +454,43 @@ __ROSENBROCK_STAGES__
                     err = REAL(1e10);
                 }
             }
-            // I-controller (method::Controller, est_order 3, beta 0).
+            // Step control (method::Controller): RODAS4 an I-controller (est_order 3, beta 0),
+            // DOPRI5 a PI controller (est_order 4, beta 0.04, dyadic exponents).
             let e = max(err, REAL(1e-16));
-            let fac11 = sqrt(sqrt(e));
+            var fac11 = sqrt(sqrt(e));
+            if (METHOD == 1u) {
+                fac11 = dpow(e, EXPO_Nu, 7u);
+            }
             if (err <= REAL(1.0)) {
-                var hnew = h * max(min(REAL(0.9) / fac11, REAL(10.0)), REAL(0.2));
+                var fac = fac11;
+                if (METHOD == 1u) {
+                    fac = fac11 / dpow(errold, BETA_Nu, 7u);
+                }
+                var hnew = h * max(min(REAL(0.9) / fac, REAL(10.0)), REAL(0.2));
                 if (last_rejected) {
                     hnew = min(hnew, h);
+                }
+                if (METHOD == 1u) {
+                    errold = max(err, REAL(1e-4));
                 }
                 last_rejected = false;
                 var t_end = t + h;
                 if (last) {
                     t_end = len;
                 }
-                let fj1 = rhs_jac(t_end, y1);
-                if (!finite_vec(fj1.f)) {
-                    status = REAL(5.0);
-                    break;
+                // The step's span for the dense output: RODAS4 t_end - t, DOPRI5 h.
+                var hs = h;
+                var fj1: FJ;
+                if (METHOD == 0u) {
+                    fj1 = rhs_jac(t_end, y1);
+                    if (!finite_vec(fj1.f)) {
+                        status = REAL(5.0);
+                        break;
+                    }
+                    f1 = fj1.f;
+                    hs = t_end - t;
                 }
                 accepted = accepted + REAL(1.0);
-                let hs = t_end - t;
                 // Range and events on the step's Hermite interpolant (d.y1() = y + (y1 - y)).
                 for (var i = 0u; i < N; i = i + 1u) {
                     let ye = y[i] + (y1[i] - y[i]);
@@ -493,22 +510,25 @@ __ROSENBROCK_STAGES__
                     if (ei == 3u) { comp = REARu; level = xa; dir = REAL(-1.0); }
                     let d = y1[comp] - y[comp];
                     let r2 = hs * f0[comp] - d;
-                    let r3 = d - hs * fj1.f[comp] - r2;
-                    let th = crossing(y[comp], d, r2, r3, level, dir);
+                    let r3 = d - hs * f1[comp] - r2;
+                    let th = crossing(y[comp], d, r2, r3, r4[comp], level, dir, REAL(ROOT_TOL));
                     if (th >= REAL(0.0)) {
                         let de = y1[EXTu] - y[EXTu];
                         let e2 = hs * f0[EXTu] - de;
-                        let e3 = de - hs * fj1.f[EXTu] - e2;
+                        let e3 = de - hs * f1[EXTu] - e2;
                         ev[2u * ei] = t_off + (t + th * hs);
-                        ev[2u * ei + 1u] = herm(y[EXTu], de, e2, e3, th);
+                        ev[2u * ei + 1u] = herm(y[EXTu], de, e2, e3, r4[EXTu], th);
                     }
                 }
                 t = t_end;
                 y = y1;
                 h = hnew;
-                fj = fj1;
-                if (t < len) {
-                    ft = dfdt(t, y);
+                f0 = f1;
+                if (METHOD == 0u) {
+                    fj = fj1;
+                    if (t < len) {
+                        ft = dfdt(t, y);
+                    }
                 }
             } else {
                 last_rejected = true;
@@ -607,6 +627,7 @@ __ROSENBROCK_STAGES__
         st[sb + 3u * N + i] = xmax[i];
         st[sb + 4u * N + 8u + i] = ax[i];
         st[sb + 5u * N + 8u + i] = afx[i];
+        st[sb + 6u * N + 8u + i] = f0[i];
     }
     for (var e = 0u; e < 8u; e = e + 1u) {
         st[sb + 4u * N + e] = ev[e];
@@ -627,6 +648,7 @@ __ROSENBROCK_STAGES__
     st[sb + S_SCAL + 13u] = hist[1];
     st[sb + S_SCAL + 14u] = hist[2];
     st[sb + S_SCAL + 15u] = REAL(nhist);
+    st[sb + S_SCAL + 16u] = errold;
     if (status >= REAL(0.0)) {
         for (var e = 0u; e < 8u; e = e + 1u) {
             outs[ob + e] = ev[e];
