@@ -125,7 +125,9 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
         elapsed_s: elapsed,
         files,
     };
-    let sum = summary::summary(&scene, &outcomes, &info);
+    let mut sum = summary::summary(&scene, &outcomes, &info);
+    // GPU time of the dispatches (timestamp queries), where the adapter measures it.
+    sum["gpu_kernel_s"] = gpu.as_ref().and_then(|g| g.kernel_seconds()).map(serde_json::Value::from).unwrap_or(serde_json::Value::Null);
     write_atomic(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
         std::io::Write::write_all(w, b"\n")
@@ -402,6 +404,8 @@ pub fn run_free(mut scene: crate::scene::free::FreeScene, opt: &RunOptions) -> R
     let mut ranking = engine.rank(&scene, scene.best, 0..n, &|d| progress.update(d as u64))?;
     progress.finish();
     let elapsed = t0.elapsed().as_secs_f64();
+    // GPU time of the sweep's dispatches (not of the slice evaluated below).
+    let kernel_s = gpu.as_ref().and_then(|g| g.kernel_seconds());
     // Designs equal in cost to within rounding are ties (the paper's optimum is a four-fold
     // one: alpha <-> beta and gamma -> -gamma at zero twist); which one rounding puts first
     // depends on the backend, so ties are listed by case index and the lowest is the best.
@@ -494,6 +498,7 @@ pub fn run_free(mut scene: crate::scene::free::FreeScene, opt: &RunOptions) -> R
         "threads": rayon::current_num_threads(),
         "elapsed_s": elapsed,
         "cases_per_s": if elapsed > 0.0 { n as f64 / elapsed } else { 0.0 },
+        "gpu_kernel_s": kernel_s,
         "order": "row-major: the first axis varies slowest, the last fastest",
         "axes": axes,
         "geometry": { "unit": scene.unit, "radius": scene.radius, "length": scene.length,

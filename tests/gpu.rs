@@ -287,3 +287,16 @@ fn default_scene_on_the_gpu_finds_the_cpu_optimum() {
     assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     assert_eq!(best[0]["status_counts"], best[1]["status_counts"]);
 }
+
+#[test]
+fn dispatches_are_timed_where_the_adapter_has_timestamps() {
+    let Some(ctx) = context() else { return };
+    assert_eq!(ctx.kernel_seconds().unwrap_or(0.0), 0.0);
+    let fs = softsweep::scene::free::FreeScene::from_str(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
+    let idx: Vec<usize> = (0..100_000).collect();
+    ctx.free_evaluate(&fs, &idx, false).unwrap();
+    match ctx.kernel_seconds() {
+        Some(k) => assert!(k > 0.0 && k < 60.0, "{k}"),
+        None => eprintln!("adapter {} has no TIMESTAMP_QUERY: no kernel time", ctx.adapter),
+    }
+}

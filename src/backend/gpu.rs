@@ -216,8 +216,32 @@ pub enum GpuError {
     Lost(String),
 }
 
+/// Timestamp queries of some compute passes (begin and end of each).
+struct PassTimer {
+    qs: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    n: u32,
+}
+
+impl PassTimer {
+    fn writes(t: &Option<PassTimer>, pass: u32) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        t.as_ref().map(|t| wgpu::ComputePassTimestampWrites { query_set: &t.qs, beginning_of_pass_write_index: Some(2 * pass), end_of_pass_write_index: Some(2 * pass + 1) })
+    }
+    fn resolve(t: &Option<PassTimer>, enc: &mut wgpu::CommandEncoder) {
+        if let Some(t) = t {
+            enc.resolve_query_set(&t.qs, 0..t.n, &t.resolve, 0);
+            enc.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 8 * t.n as u64);
+        }
+    }
+}
+
 /// A wgpu device and queue, created once and reused.
 pub struct GpuContext {
+    /// Whether timestamp queries time the dispatches.
+    timestamps: bool,
+    /// GPU time of the timed passes so far, in ns.
+    kernel_ns: std::sync::Mutex<f64>,
     device: wgpu::Device,
     queue: wgpu::Queue,
     /// The first uncaptured error or device loss the driver reported (wgpu's default is to
@@ -239,10 +263,12 @@ impl GpuContext {
         let adapters = pollster::block_on(instance.enumerate_adapters(backends));
         let adapter = adapters.into_iter().next().ok_or(GpuError::NoAdapter)?;
         let f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let name = adapter.get_info().name;
         let dd = wgpu::DeviceDescriptor {
             label: Some("softsweep"),
-            required_features: if f64 { wgpu::Features::SHADER_F64 } else { wgpu::Features::empty() },
+            required_features: (if f64 { wgpu::Features::SHADER_F64 } else { wgpu::Features::empty() })
+                | if timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() },
             required_limits: adapter.limits(),
             ..Default::default()
         };
@@ -259,7 +285,7 @@ impl GpuContext {
             let f = fault.clone();
             device.set_device_lost_callback(move |reason, msg| record(&f, format!("GPU device lost ({reason:?}): {msg}")));
         }
-        Ok(GpuContext { device, queue, fault, adapter: name, f64 })
+        Ok(GpuContext { timestamps, kernel_ns: std::sync::Mutex::new(0.0), device, queue, fault, adapter: name, f64 })
     }
 
     /// The recorded fault, if any, as an error.
@@ -318,6 +344,16 @@ impl GpuContext {
     /// The one readback helper: map a MAP_READ buffer after the queued work and return its
     /// values as f64.
     fn read_back(&self, b: &wgpu::Buffer, f64_: bool) -> Result<Vec<f64>, GpuError> {
+        let bytes = self.map_bytes(b)?;
+        Ok(if f64_ {
+            bytemuck::pod_collect_to_vec::<u8, f64>(&bytes)
+        } else {
+            bytemuck::pod_collect_to_vec::<u8, f32>(&bytes).into_iter().map(|x| x as f64).collect()
+        })
+    }
+
+    /// Map a MAP_READ buffer after the queued work and copy its bytes out.
+    fn map_bytes(&self, b: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
         self.check()?;
         let slice = b.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
@@ -327,16 +363,40 @@ impl GpuContext {
         self.device.poll(wgpu::PollType::Wait { submission_index: None, timeout: None }).map_err(|e| GpuError::Readback(e.to_string()))?;
         self.check()?;
         rx.recv().map_err(|e| GpuError::Readback(e.to_string()))?.map_err(|e| GpuError::Readback(e.to_string()))?;
-        let out = {
-            let view = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?;
-            if f64_ {
-                bytemuck::cast_slice::<u8, f64>(&view).to_vec()
-            } else {
-                bytemuck::cast_slice::<u8, f32>(&view).iter().map(|x| *x as f64).collect()
-            }
-        };
+        let out = slice.get_mapped_range().map_err(|e| GpuError::Readback(format!("{e:?}")))?.to_vec();
         b.unmap();
         Ok(out)
+    }
+
+    /// Timestamp queries for `passes` compute passes, when the device has TIMESTAMP_QUERY.
+    fn timer(&self, passes: u32) -> Option<PassTimer> {
+        if !self.timestamps || passes == 0 {
+            return None;
+        }
+        let n = 2 * passes;
+        let qs = self.device.create_query_set(&wgpu::QuerySetDescriptor { label: None, ty: wgpu::QueryType::Timestamp, count: n });
+        let size = 8 * n as u64;
+        let resolve = self.device.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let read = self.device.create_buffer(&wgpu::BufferDescriptor { label: None, size, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        Some(PassTimer { qs, resolve, read, n })
+    }
+
+    /// After the submission holding the timed passes: add their GPU time to the total.
+    fn collect(&self, t: Option<PassTimer>) -> Result<(), GpuError> {
+        let Some(t) = t else { return Ok(()) };
+        let ts = bytemuck::pod_collect_to_vec::<u8, u64>(&self.map_bytes(&t.read)?);
+        let period = self.queue.get_timestamp_period() as f64;
+        let ns: f64 = ts.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period).sum();
+        if let Ok(mut k) = self.kernel_ns.lock() {
+            *k += ns;
+        }
+        Ok(())
+    }
+
+    /// GPU time of all dispatches so far, in s, measured with timestamp queries; None when the
+    /// adapter has no TIMESTAMP_QUERY.
+    pub fn kernel_seconds(&self) -> Option<f64> {
+        self.timestamps.then(|| self.kernel_ns.lock().map(|k| *k * 1e-9).unwrap_or(0.0))
     }
 
     /// Run one compute kernel `src` (entry `main`, bindings: read-only inputs, then one
@@ -359,15 +419,19 @@ impl GpuContext {
         entries.push(wgpu::BindGroupEntry { binding: in_bufs.len() as u32, resource: obuf.as_entire_binding() });
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        let timer = self.timer(1);
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: PassTimer::writes(&timer, 0) });
             pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(items.div_ceil(64), 1, 1);
         }
+        PassTimer::resolve(&timer, &mut enc);
         enc.copy_buffer_to_buffer(&obuf, 0, &rbuf, 0, size);
         self.queue.submit([enc.finish()]);
-        self.read_back(&rbuf, f64_)
+        let out = self.read_back(&rbuf, f64_)?;
+        self.collect(timer)?;
+        Ok(out)
     }
 
     /// Run a time-sliced kernel: bindings 0 = inputs (read), 1 = outputs (`out_len` values),
@@ -418,16 +482,19 @@ impl GpuContext {
         let mut dispatched = 0u64;
         loop {
             let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-            for _ in 0..per_check {
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            let timer = self.timer(per_check as u32);
+            for k in 0..per_check {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: PassTimer::writes(&timer, k as u32) });
                 pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 pass.dispatch_workgroups(items.div_ceil(64), 1, 1);
             }
             dispatched += per_check;
+            PassTimer::resolve(&timer, &mut enc);
             enc.copy_buffer_to_buffer(&sbuf, 0, &sread, 0, ssize);
             self.queue.submit([enc.finish()]);
             let st = read(&sread)?;
+            self.collect(timer)?;
             let running = st.chunks(st_stride).filter(|c| c[status_at] < 0.0).count();
             if running == 0 {
                 break;
@@ -831,18 +898,21 @@ impl GpuContext {
             ],
         });
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        let timer = self.timer(1);
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: PassTimer::writes(&timer, 0) });
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups((items as u32).div_ceil(64), 1, 1);
         }
+        PassTimer::resolve(&timer, &mut enc);
         enc.copy_buffer_to_buffer(&obuf, 0, &rbuf, 0, size);
         self.queue.submit([enc.finish()]);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Validation(e.to_string()));
         }
         let mut v = self.read_back(&rbuf, f64_)?;
+        self.collect(timer)?;
         v.truncate(items * stride);
         Ok(v)
     }
