@@ -178,6 +178,27 @@ fn pack_robot(c: &crate::scene::Case) -> Result<(Vec<f64>, Vec<f64>, BatchKey), 
     Ok((hv, pieces, key))
 }
 
+/// Specialise a robot kernel to its batch: precision (REAL, MAX_REAL), segments, pieces,
+/// polynomial order, flow law, event roles, min_cycles, the per-dispatch step budget and the
+/// root-finding tolerance (4 u). Method-specific constants are substituted by the caller.
+fn specialise(src: String, f64_: bool, key: BatchKey, budget: u32) -> String {
+    let (n, order, law, np, front, ext, rear, min_cycles) = key;
+    let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
+    let root_tol = if f64_ { format!("{:e}", 4.0 * u) } else { format!("{:e}", (4.0 * u) as f32) };
+    src.replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
+        .replace("REAL", if f64_ { "f64" } else { "f32" })
+        .replace("N_SEG", &n.to_string())
+        .replace("N_PIECES", &np.to_string())
+        .replace("ORDER", &order.to_string())
+        .replace("LAWu", &format!("{law}u"))
+        .replace("FRONTu", &format!("{front}u"))
+        .replace("EXTu", &format!("{ext}u"))
+        .replace("REARu", &format!("{rear}u"))
+        .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
+        .replace("STEP_BUDGETu", &format!("{budget}u"))
+        .replace("ROOT_TOL", &root_tol)
+}
+
 /// GPU failures, as values (never panics).
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
@@ -545,23 +566,9 @@ impl GpuContext {
             ]);
             flat.extend(pieces);
         }
-        let (_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
-        let real = if f64_ { "f64" } else { "f32" };
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
         let tab = crate::method::tableau::RK4;
-        let src = kernel_source(include_str!("../../shaders/robot_rk4.wgsl"))
-            .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
-            .replace("REAL", real)
-            .replace("N_SEG", &n.to_string())
-            .replace("N_PIECES", &np.to_string())
-            .replace("ORDER", &order.to_string())
-            .replace("LAWu", &format!("{law}u"))
-            .replace("FRONTu", &format!("{front}u"))
-            .replace("EXTu", &format!("{ext}u"))
-            .replace("REARu", &format!("{rear}u"))
-            .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
-            .replace("STEP_BUDGETu", &format!("{STEP_BUDGET}u"))
-            .replace("ROOT_TOL", &lit(4.0 * u))
+        let src = specialise(kernel_source(include_str!("../../shaders/robot_rk4.wgsl")), f64_, shape.unwrap(), STEP_BUDGET)
             .replace("RK_A21", &lit(tab.a[1][0]))
             .replace("RK_A32", &lit(tab.a[2][1]))
             .replace("RK_A43", &lit(tab.a[3][2]))
@@ -701,7 +708,6 @@ impl GpuContext {
             ]);
             flat.extend(pieces);
         }
-        let (_, order, law, np, front, ext, rear, min_cycles) = shape.unwrap();
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
         let src = kernel_source(include_str!("../../shaders/robot_adaptive.wgsl"))
             .replace("__ROSENBROCK_STAGES__", &rodas_stages(&crate::method::tableau::RODAS4, &lit))
@@ -710,20 +716,7 @@ impl GpuContext {
             .replace("EXPO_Nu", &format!("{}u", crate::method::dyadic(0.2 - 0.75 * 0.04, crate::method::DYADIC_BITS)))
             .replace("BETA_Nu", &format!("{}u", crate::method::dyadic(0.04, crate::method::DYADIC_BITS)))
             .replace("INIT_Nu", &format!("{}u", crate::method::dyadic(0.2, 8)));
-        let src = src
-            .replace("MAX_REAL", &if f64_ { format!("{:e}", f64::MAX) } else { format!("{:e}", f32::MAX) })
-            .replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) })
-            .replace("REAL", if f64_ { "f64" } else { "f32" })
-            .replace("N_SEG", &n.to_string())
-            .replace("N_PIECES", &np.to_string())
-            .replace("ORDER", &order.to_string())
-            .replace("LAWu", &format!("{law}u"))
-            .replace("FRONTu", &format!("{front}u"))
-            .replace("EXTu", &format!("{ext}u"))
-            .replace("REARu", &format!("{rear}u"))
-            .replace("MIN_CYCLESu", &format!("{min_cycles}u"))
-            .replace("STEP_BUDGETu", &format!("{RODAS_BUDGET}u"))
-            .replace("ROOT_TOL", &lit(4.0 * u))
+        let src = specialise(src.replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) }), f64_, shape.unwrap(), RODAS_BUDGET)
             .replace("U_ROUND", &lit(u))
             .replace("JAC_FLOOR", &lit(1e3 * u))
             .replace("SECANT_BELOW", &lit(crate::model::robot::SECANT_BELOW))
