@@ -178,6 +178,71 @@ fn pack_robot(c: &crate::scene::Case) -> Result<(Vec<f64>, Vec<f64>, BatchKey), 
     Ok((hv, pieces, key))
 }
 
+/// Pack a batch of robot cases for a kernel: per case the model parameters, `solver(case)`
+/// (the kernel's solver block) and the pieces; all cases must share one [`BatchKey`].
+fn pack_batch(cases: &[crate::scene::Case], solver: impl Fn(&crate::scene::Case) -> Result<Vec<f64>, GpuError>) -> Result<(Vec<f64>, BatchKey), GpuError> {
+    let mut flat = vec![];
+    let mut shape = None;
+    for c in cases {
+        let block = solver(c)?;
+        let (hv, pieces, key) = pack_robot(c)?;
+        if *shape.get_or_insert(key) != key {
+            return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
+        }
+        flat.extend(hv);
+        flat.extend(block);
+        flat.extend(pieces);
+    }
+    let key = shape.ok_or_else(|| GpuError::Unsupported("an empty batch".into()))?;
+    Ok((flat, key))
+}
+
+/// Outcomes from the robot kernels' output rows (events, ranges, cycles, status, residual,
+/// accepted steps, and with the adaptive kernels rejected steps): the status codes are shared
+/// (0 ok, 1 ok by the stall rule, 2 no steady state, 3 max steps, 4 step too small,
+/// 5 non-finite), and so are the CPU's messages.
+fn decode_robot(cases: &[crate::scene::Case], out: &[f64], out_stride: usize, n: usize, u: f64) -> Vec<crate::sim::Outcome> {
+    use crate::sim::{outcome_from, CycleRecord, Outcome, Status};
+    cases
+        .iter()
+        .zip(out.chunks(out_stride))
+        .map(|(c, o)| {
+            let ev = |k: usize| if o[2 * k] >= 0.0 { Some((o[2 * k], o[2 * k + 1])) } else { None };
+            let rec = CycleRecord { events: [ev(0), ev(1), ev(2), ev(3)], x_min: o[8..8 + n].to_vec(), x_max: o[8 + n..8 + 2 * n].to_vec() };
+            let cycles = o[8 + 2 * n] as u32;
+            let code = o[9 + 2 * n] as u32;
+            let residual = o[10 + 2 * n];
+            let rejected = if out_stride > 12 + 2 * n { o[12 + 2 * n] as u64 } else { 0 };
+            let stats = crate::method::Stats { steps: o[11 + 2 * n] as u64, rejected, ..Default::default() };
+            let steady = c.solver.steady_tol.max((64.0 * u).max(0.1 * c.solver.method.rtol().unwrap_or(0.0)));
+            match code {
+                0 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok, String::new(), residual),
+                1 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok,
+                    format!("steady at the solver's resolution: residual {residual:.2e} stopped contracting (steady_tol {steady:.1e})"), residual),
+                2 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::NoSteadyState,
+                    format!("cycle cap {} reached; last cycle changed the state by {residual:.3e} > {steady:.1e}", c.solver.cycles.unwrap_or(c.solver.max_cycles).max(1)), residual),
+                _ => {
+                    let status = match code {
+                        3 => Status::MaxSteps,
+                        4 => Status::StepTooSmall,
+                        _ => Status::NonFinite,
+                    };
+                    let why = match status {
+                        Status::MaxSteps => format!("the step budget (solver.max_steps = {}) ran out", c.solver.max_steps),
+                        Status::StepTooSmall => "the step size fell below what the precision resolves".to_string(),
+                        _ => "the state became NaN or infinite".to_string(),
+                    };
+                    let mut x = Outcome::invalid(n, format!("integration failed in cycle {cycles} on the GPU: {why}"));
+                    x.status = status;
+                    x.cycles = cycles;
+                    x.stats = stats;
+                    x
+                }
+            }
+        })
+        .collect()
+}
+
 /// Specialise a robot kernel to its batch: precision (REAL, MAX_REAL), segments, pieces,
 /// polynomial order, flow law, event roles, min_cycles, the per-dispatch step budget and the
 /// root-finding tolerance (4 u). Method-specific constants are substituted by the caller.
@@ -537,25 +602,17 @@ impl GpuContext {
     /// without Anderson acceleration (use `accelerate = false` on the CPU to compare).
     pub fn run_rk4(&self, cases: &[crate::scene::Case], f64_: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
         use crate::method::Method;
-        use crate::sim::{outcome_from, CycleRecord, Status};
         if f64_ && !self.f64 {
             return Err(GpuError::NoF64(self.adapter.clone()));
         }
         let Some(first) = cases.first() else { return Ok(vec![]) };
         let n = first.robot.n();
         let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
-        let mut flat = vec![];
-        let mut shape = None;
-        for c in cases {
+        let (flat, key) = pack_batch(cases, |c| {
             let Method::Rk4 { dt } = c.solver.method else {
                 return Err(GpuError::Unsupported(format!("method {}: this kernel runs rk4", c.solver.method.name())));
             };
-            let (hv, pieces, key) = pack_robot(c)?;
-            if *shape.get_or_insert(key) != key {
-                return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
-            }
-            flat.extend(hv);
-            flat.extend([
+            Ok(vec![
                 dt,
                 c.solver.cycles.unwrap_or(0) as f64,
                 c.solver.steady_tol.max(64.0 * u),
@@ -563,12 +620,11 @@ impl GpuContext {
                 c.solver.max_steps as f64,
                 c.events.anchor - 1.0,
                 c.events.contact - 1.0,
-            ]);
-            flat.extend(pieces);
-        }
+            ])
+        })?;
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
         let tab = crate::method::tableau::RK4;
-        let src = specialise(kernel_source(include_str!("../../shaders/robot_rk4.wgsl")), f64_, shape.unwrap(), STEP_BUDGET)
+        let src = specialise(kernel_source(include_str!("../../shaders/robot_rk4.wgsl")), f64_, key, STEP_BUDGET)
             .replace("RK_A21", &lit(tab.a[1][0]))
             .replace("RK_A32", &lit(tab.a[2][1]))
             .replace("RK_A43", &lit(tab.a[3][2]))
@@ -625,30 +681,7 @@ impl GpuContext {
                 }
             }
         }
-        Ok(cases
-            .iter()
-            .zip(out.chunks(out_stride))
-            .map(|(c, o)| {
-                let ev = |k: usize| if o[2 * k] >= 0.0 { Some((o[2 * k], o[2 * k + 1])) } else { None };
-                let rec = CycleRecord { events: [ev(0), ev(1), ev(2), ev(3)], x_min: o[8..8 + n].to_vec(), x_max: o[8 + n..8 + 2 * n].to_vec() };
-                let cycles = o[8 + 2 * n] as u32;
-                let code = o[9 + 2 * n] as u32;
-                let stats = crate::method::Stats { steps: o[11 + 2 * n] as u64, ..Default::default() };
-                match code {
-                    0 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok, String::new(), o[10 + 2 * n]),
-                    2 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::NoSteadyState,
-                        format!("cycle cap {} reached; last cycle changed the state by {:.3e}", c.solver.max_cycles, o[10 + 2 * n]), o[10 + 2 * n]),
-                    _ => {
-                        let status = if code == 3 { Status::MaxSteps } else { Status::NonFinite };
-                        let mut x = crate::sim::Outcome::invalid(n, format!("integration failed in cycle {cycles} on the GPU ({})", status.as_str()));
-                        x.status = status;
-                        x.cycles = cycles;
-                        x.stats = stats;
-                        x
-                    }
-                }
-            })
-            .collect())
+        Ok(decode_robot(cases, &out, out_stride, n, u))
     }
 
     /// Whole cases with adaptive RODAS4 (shaders/robot_adaptive.wgsl, METHOD 0), one invocation per case,
@@ -668,32 +701,24 @@ impl GpuContext {
 
     fn run_adaptive(&self, cases: &[crate::scene::Case], f64_: bool, dopri: bool) -> Result<Vec<crate::sim::Outcome>, GpuError> {
         use crate::method::Method;
-        use crate::sim::{outcome_from, CycleRecord, Status};
         if f64_ && !self.f64 {
             return Err(GpuError::NoF64(self.adapter.clone()));
         }
         let Some(first) = cases.first() else { return Ok(vec![]) };
         let n = first.robot.n();
         let u = if f64_ { f64::EPSILON / 2.0 } else { f32::EPSILON as f64 / 2.0 };
-        let mut flat = vec![];
-        let mut shape = None;
-        for c in cases {
+        let (flat, key) = pack_batch(cases, |c| {
             let m = if f64_ { crate::sim::clamp_tolerances::<f64>(c.solver.method) } else { crate::sim::clamp_tolerances::<f32>(c.solver.method) };
             let (rtol, atol) = match m {
                 Method::Rodas4 { rtol, atol } if !dopri => (rtol, atol),
                 Method::Dopri5 { rtol, atol } if dopri => (rtol, atol),
                 _ => return Err(GpuError::Unsupported(format!("method {}: this kernel runs {}", m.name(), if dopri { "dopri5" } else { "rodas4" }))),
             };
-            let (hv, pieces, key) = pack_robot(c)?;
-            if *shape.get_or_insert(key) != key {
-                return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
-            }
             // sim::run_n's steady-state tolerances.
             let steady = c.solver.steady_tol.max((64.0 * u).max(0.1 * rtol));
             let stall = steady.max(10.0 * rtol);
             let accelerate = c.solver.cycles.is_none() && c.solver.accelerate;
-            flat.extend(hv);
-            flat.extend([
+            Ok(vec![
                 rtol,
                 atol,
                 c.solver.cycles.unwrap_or(0) as f64,
@@ -705,9 +730,8 @@ impl GpuContext {
                 c.events.contact - 1.0,
                 if accelerate { 1.0 } else { 0.0 },
                 0.0,
-            ]);
-            flat.extend(pieces);
-        }
+            ])
+        })?;
         let lit = |x: f64| if f64_ { format!("{x:e}") } else { format!("{:e}", x as f32) };
         let src = kernel_source(include_str!("../../shaders/robot_adaptive.wgsl"))
             .replace("__ROSENBROCK_STAGES__", &rodas_stages(&crate::method::tableau::RODAS4, &lit))
@@ -716,7 +740,7 @@ impl GpuContext {
             .replace("EXPO_Nu", &format!("{}u", crate::method::dyadic(0.2 - 0.75 * 0.04, crate::method::DYADIC_BITS)))
             .replace("BETA_Nu", &format!("{}u", crate::method::dyadic(0.04, crate::method::DYADIC_BITS)))
             .replace("INIT_Nu", &format!("{}u", crate::method::dyadic(0.2, 8)));
-        let src = specialise(src.replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) }), f64_, shape.unwrap(), RODAS_BUDGET)
+        let src = specialise(src.replace("TINY", &if f64_ { format!("{:e}", f64::MIN_POSITIVE) } else { format!("{:e}", f32::MIN_POSITIVE) }), f64_, key, RODAS_BUDGET)
             .replace("U_ROUND", &lit(u))
             .replace("JAC_FLOOR", &lit(1e3 * u))
             .replace("SECANT_BELOW", &lit(crate::model::robot::SECANT_BELOW))
@@ -738,43 +762,7 @@ impl GpuContext {
         // Each dispatch makes RODAS_BUDGET attempts (a piece start or end costs one slot).
         let max_dispatches = most.saturating_mul(2) / RODAS_BUDGET as u64 + 64;
         let out = self.run_sliced(src, &flat, &state, st_stride, s_scal + 8, out_stride * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
-        Ok(cases
-            .iter()
-            .zip(out.chunks(out_stride))
-            .map(|(c, o)| {
-                let ev = |k: usize| if o[2 * k] >= 0.0 { Some((o[2 * k], o[2 * k + 1])) } else { None };
-                let rec = CycleRecord { events: [ev(0), ev(1), ev(2), ev(3)], x_min: o[8..8 + n].to_vec(), x_max: o[8 + n..8 + 2 * n].to_vec() };
-                let cycles = o[8 + 2 * n] as u32;
-                let code = o[9 + 2 * n] as u32;
-                let residual = o[10 + 2 * n];
-                let stats = crate::method::Stats { steps: o[11 + 2 * n] as u64, rejected: o[12 + 2 * n] as u64, ..Default::default() };
-                let steady = c.solver.steady_tol.max((64.0 * u).max(0.1 * c.solver.method.rtol().unwrap_or(0.0)));
-                match code {
-                    0 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok, String::new(), residual),
-                    1 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::Ok,
-                        format!("steady at the solver's resolution: residual {residual:.2e} stopped contracting (steady_tol {steady:.1e})"), residual),
-                    2 => outcome_from(&c.robot, &c.events, &rec, cycles, stats, Status::NoSteadyState,
-                        format!("cycle cap {} reached; last cycle changed the state by {residual:.3e} > {steady:.1e}", c.solver.cycles.unwrap_or(c.solver.max_cycles).max(1)), residual),
-                    _ => {
-                        let status = match code {
-                            3 => Status::MaxSteps,
-                            4 => Status::StepTooSmall,
-                            _ => Status::NonFinite,
-                        };
-                        let why = match status {
-                            Status::MaxSteps => format!("the step budget (solver.max_steps = {}) ran out", c.solver.max_steps),
-                            Status::StepTooSmall => "the step size fell below what the precision resolves".to_string(),
-                            _ => "the state became NaN or infinite".to_string(),
-                        };
-                        let mut x = crate::sim::Outcome::invalid(n, format!("integration failed in cycle {cycles}: {why}"));
-                        x.status = status;
-                        x.cycles = cycles;
-                        x.stats = stats;
-                        x
-                    }
-                }
-            })
-            .collect())
+        Ok(decode_robot(cases, &out, out_stride, n, u))
     }
 
     /// f(x) of the robot for every state in `states` (N values each, scaled as the model's
