@@ -47,6 +47,10 @@ pub struct RunOptions {
     pub method: Option<String>,
     /// No progress output.
     pub quiet: bool,
+    /// Accuracy preset (applied before `method` and `sets`).
+    pub accuracy: Option<crate::scene::Accuracy>,
+    /// Add the per-case accuracy estimate (as `output.error_estimate = true`).
+    pub error_estimate: bool,
 }
 
 /// What a run produced.
@@ -67,10 +71,14 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
             crate::scene::AnyScene::Free(s) => return run_free(*s, opt),
         },
     };
+    if let Some(a) = opt.accuracy {
+        scene.apply_accuracy(a);
+    }
     if let Some(m) = &opt.method {
         scene.set_method(m)?;
     }
     scene.apply_overrides(&opt.sets)?;
+    scene.output.error_estimate |= opt.error_estimate;
     // The GPU kernels: fixed-step RK4, adaptive DOPRI5 and RODAS4 (the default); rodas3 runs
     // on the CPU only.
     let on_gpu = matches!(scene.base.method.as_str(), "rk4" | "rodas4" | "dopri5");
@@ -108,13 +116,27 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
     let progress = Progress::new(n as u64, opt.quiet);
     let outcomes = match &gpu {
         None => cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64)),
-        Some(ctx) => run_gpu_robot(ctx, &scene, opt.precision == Precision::F64, &|d| progress.update(d as u64))?,
+        Some(ctx) => run_gpu_robot(ctx, &scene, opt.precision == Precision::F64, false, &|d| progress.update(d as u64))?,
     };
     progress.finish();
     let elapsed = t0.elapsed().as_secs_f64();
+    // Per-case accuracy estimate: a second evaluation at the tighter setting, in f64, on the
+    // same backend where it has f64 (else on the CPU).
+    let estimates = if scene.output.error_estimate {
+        let progress = Progress::new(n as u64, opt.quiet);
+        let tight = match gpu.as_ref().filter(|g| g.f64) {
+            Some(ctx) => run_gpu_robot(ctx, &scene, true, true, &|d| progress.update(d as u64))?,
+            None => cpu::run_sweep_at(&scene, Precision::F64, true, &|d| progress.update(d as u64)),
+        };
+        progress.finish();
+        Some(outcomes.iter().zip(&tight).map(|(a, b)| crate::sim::estimate(a, b)).collect::<Vec<_>>())
+    } else {
+        None
+    };
+    let elapsed_estimate = t0.elapsed().as_secs_f64() - elapsed;
     let dir = out_dir(&scene, opt.out.as_deref());
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
-    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes))?;
+    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes, estimates.as_deref()))?;
     let mut files = vec!["results.csv".to_string()];
     files.extend(crate::output::heatmap::write_all(&dir, &scene, &outcomes)?);
     let info = summary::RunInfo {
@@ -127,6 +149,20 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
     };
     let mut sum = summary::summary(&scene, &outcomes, &info);
     // GPU time of the dispatches (timestamp queries), where the adapter measures it.
+    sum["accuracy"] = opt.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null);
+    if let Some(est) = &estimates {
+        let js: Vec<f64> = est.iter().filter_map(|e| e.j_vol_err).collect();
+        let max = js.iter().cloned().fold(0.0f64, f64::max);
+        let mut sorted = js.clone();
+        sorted.sort_by(f64::total_cmp);
+        sum["error_estimate"] = serde_json::json!({
+            "method": "second evaluation at rtol/100, atol/100, steady_tol/100 (rk4: dt/4) in f64; j_vol_err = 2 |J - J_tight|",
+            "cases": js.len(),
+            "max_j_vol_err": max,
+            "median_j_vol_err": sorted.get(sorted.len() / 2).copied(),
+            "elapsed_s": elapsed_estimate,
+        });
+    }
     sum["gpu_kernel_s"] = gpu.as_ref().and_then(|g| g.kernel_seconds()).map(serde_json::Value::from).unwrap_or(serde_json::Value::Null);
     write_atomic(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
@@ -190,6 +226,7 @@ fn run_gpu_robot(
     ctx: &crate::backend::gpu::GpuContext,
     scene: &Scene,
     f64_: bool,
+    tight: bool,
     progress: &dyn Fn(usize),
 ) -> Result<Vec<crate::sim::Outcome>, Error> {
     // At most 100,000 cases a batch, fewer where the adapter's limits say so: per case the
@@ -213,6 +250,9 @@ fn run_gpu_robot(
                 Err((k, m)) => out[i] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
                 Ok(()) => {
                     let mut c = p.resolve();
+                    if tight {
+                        c.solver = crate::sim::tighter(&c.solver);
+                    }
                     // The rk4 kernel iterates the plain cycle map (no Anderson acceleration).
                     if matches!(c.solver.method, crate::method::Method::Rk4 { .. }) {
                         c.solver.accelerate = false;

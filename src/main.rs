@@ -34,6 +34,15 @@ enum Cmd {
         /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
         #[arg(long)]
         method: Option<String>,
+        /// Accuracy preset: RODAS4 at rtol 1e-6 (fast), 5e-8 (balanced, the default scene's
+        /// setting) or 1e-10 (precise); measured error and speed in docs/PERFORMANCE.md.
+        /// Applied before --method and --set.
+        #[arg(long, value_enum)]
+        accuracy: Option<softsweep::scene::Accuracy>,
+        /// Add j_vol_err and t_err to results.csv from a second evaluation of every case at a
+        /// tighter setting (rtol/100 in f64; costs about 2.5-3.5x the run).
+        #[arg(long)]
+        error_estimate: bool,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
@@ -81,8 +90,8 @@ fn main() {
     let cli = Cli::parse();
     let r: Result<(), softsweep::error::Error> = (|| {
         match cli.cmd {
-            Cmd::Run { scene, backend, precision, out, sets, method, quiet } => {
-                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, method, quiet })?;
+            Cmd::Run { scene, backend, precision, out, sets, method, accuracy, error_estimate, quiet } => {
+                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, method, quiet, accuracy, error_estimate })?;
                 let s = &rep.summary;
                 println!(
                     "softsweep: {} cases in {:.3} s ({:.0} cases/s, {} {}) -> {}",

@@ -293,6 +293,68 @@ impl<T: Real, const N: usize> Observer<T, N> for Sampler<'_, T, N> {
     }
 }
 
+/// Mass balance of one cycle (checked on request, see [`run_case_checked`]): the inflow
+/// through valve 1, integral of q_1 dt by the trapezoid rule on the accepted steps' end
+/// points, against the volume stored, sum_i Vref_i (V_i(end) - V_i(start)). In eq. 21 every
+/// valve flow leaves one actuator and enters the next, so only q_1 changes the total.
+///
+/// The end points are the integrator's own states. Between them the flow is uncertain: the
+/// sqrt law is not Lipschitz at dP = 0, so the flow of an interpolated state can be far off
+/// near equilibrium (an interpolation error of 1e-8 in V reads as a flow of K sqrt(P' 1e-8));
+/// Gauss nodes on the dense output put one Table III case with K1 = 9e-8 and a 1.4 MPa input
+/// off by 6 % of the throughput, while the end points agree with the stored volume to 1e-4.
+/// The rule's own uncertainty is bounded per step by |trapezoid - midpoint rule| (midpoint
+/// flow on the dense output) and summed into `quadrature`: a step that crosses a kink of the
+/// flow (a valve reaching dP = 0) is where the trapezoid rule is least accurate.
+struct MassObserver<'a, T: Real, const N: usize> {
+    robot: &'a Robot<T, N>,
+    inflow: f64,
+    throughput: f64,
+    quadrature: f64,
+}
+
+impl<T: Real, const N: usize> Observer<T, N> for MassObserver<'_, T, N> {
+    fn step(&mut self, d: &Dense<T, N>) {
+        let h = d.h.f64();
+        let q0 = self.robot.flows(d.t0, &d.y0())[0];
+        let q1 = self.robot.flows(d.t1(), &d.y1())[0];
+        let half = T::c(0.5);
+        let qm = self.robot.flows(d.t0 + half * d.h, &d.at_theta(half))[0];
+        self.inflow += 0.5 * h * (q0 + q1);
+        self.throughput += 0.5 * h * (q0.abs() + q1.abs());
+        self.quadrature += h * (0.5 * (q0 + q1) - qm).abs();
+    }
+}
+
+/// Mass balance of the evaluated cycle.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MassBalance {
+    /// Integral of the inflow q_1 over the cycle in m^3 (trapezoid rule on the step end points).
+    pub inflow: f64,
+    /// Integral of |q_1| over the cycle in m^3 (the scale of the balance).
+    pub throughput: f64,
+    /// Bound on the quadrature error of `inflow`: sum over steps of h |trapezoid - midpoint|.
+    pub quadrature: f64,
+    /// Volume stored over the cycle, sum_i Vref_i (V_i(end) - V_i(start)), in m^3.
+    pub stored: f64,
+}
+
+impl MassBalance {
+    /// Whether |stored - inflow| is within the quadrature bound plus `rel` of the throughput.
+    pub fn balanced(&self, rel: f64) -> bool {
+        (self.stored - self.inflow).abs() <= self.quadrature + rel * self.throughput
+    }
+    /// |stored - inflow| relative to the cycle's throughput (0 when nothing flowed).
+    pub fn relative_error(&self) -> f64 {
+        let d = (self.stored - self.inflow).abs();
+        if self.throughput > 0.0 {
+            d / self.throughput
+        } else {
+            d
+        }
+    }
+}
+
 /// Tolerances no tighter than precision `T` can meet: rtol >= 32 u, atol >= 32 u * 1e-2
 /// (u = unit roundoff; for f32 rtol >= 1.9e-6). A tighter request would only shrink the step
 /// until it underflows.
@@ -304,6 +366,66 @@ pub fn clamp_tolerances<T: Real>(m: Method) -> Method {
         Method::Rodas4 { rtol, atol } => Method::Rodas4 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
         m => m,
     }
+}
+
+/// The tighter setting of a per-case accuracy estimate: adaptive methods at rtol / 100 and
+/// atol / 100, RK4 at dt / 4, steady-state tolerance / 100. Evaluated in f64 (for an f32 run
+/// the estimate then includes the rounding of f32). At rtol / 10 the two evaluations agreed
+/// by chance on 2 of 120 test cases (1e-10 apart, true error 4e-9): an adaptive method's
+/// error is not smooth in the tolerance; / 100 (about 2.5x the nominal steps for RODAS4)
+/// bounded all of them.
+pub fn tighter(s: &SolverSettings) -> SolverSettings {
+    let method = match s.method {
+        Method::Rk4 { dt } => Method::Rk4 { dt: dt / 4.0 },
+        Method::Dopri5 { rtol, atol } => Method::Dopri5 { rtol: rtol / 100.0, atol: atol / 100.0 },
+        Method::Rodas3 { rtol, atol } => Method::Rodas3 { rtol: rtol / 100.0, atol: atol / 100.0 },
+        Method::Rodas4 { rtol, atol } => Method::Rodas4 { rtol: rtol / 100.0, atol: atol / 100.0 },
+    };
+    SolverSettings { method, steady_tol: s.steady_tol / 100.0, ..*s }
+}
+
+/// Safety factor of [`estimate`]: 2 |J - J_tight| bounds |J - J_true| whenever the tighter
+/// evaluation's own error is at most half the nominal one (order 4 at rtol / 100 predicts
+/// 1 / 40; tests/accuracy.rs checks the bound on held-out cases).
+pub const ESTIMATE_SAFETY: f64 = 2.0;
+
+/// A per-case accuracy estimate from a second evaluation at the [`tighter`] setting. It
+/// measures solver error; a `no_steady_state` case's distance to the steady state (both
+/// evaluations stop at the same cycle cap) is not in it: that case's status says so.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ErrorEstimate {
+    /// Estimated |J_vol error|: ESTIMATE_SAFETY |J - J_tight| (None: no objective on one side).
+    pub j_vol_err: Option<f64>,
+    /// Estimated event-time error in s: ESTIMATE_SAFETY max |t - t_tight| over the events
+    /// found by both (None: an event found by only one of them, or no objective).
+    pub t_err: Option<f64>,
+    /// Why an estimate is missing (empty when both are present).
+    pub note: String,
+}
+
+/// Compare a nominal outcome with its tighter re-evaluation.
+pub fn estimate(nominal: &Outcome, tight: &Outcome) -> ErrorEstimate {
+    if !nominal.status.has_objective() {
+        return ErrorEstimate { j_vol_err: None, t_err: None, note: String::new() };
+    }
+    if !tight.status.has_objective() {
+        return ErrorEstimate { j_vol_err: None, t_err: None, note: format!("no error estimate: the tighter evaluation ended {}", tight.status.as_str()) };
+    }
+    let j = ESTIMATE_SAFETY * (nominal.j_vol - tight.j_vol).abs();
+    let mut t = Some(0.0f64);
+    let mut only = vec![];
+    for (name, a, b) in [("t_B", nominal.t_b, tight.t_b), ("t_C", nominal.t_c, tight.t_c), ("t_E", nominal.t_e, tight.t_e), ("t_F", nominal.t_f, tight.t_f)] {
+        match (a, b) {
+            (Some(a), Some(b)) => t = t.map(|t| t.max(ESTIMATE_SAFETY * (a - b).abs())),
+            (None, None) => {}
+            _ => {
+                t = None;
+                only.push(name);
+            }
+        }
+    }
+    let note = if only.is_empty() { String::new() } else { format!("no event-time estimate: {} found at one setting only", only.join(", ")) };
+    ErrorEstimate { j_vol_err: Some(j), t_err: t, note }
 }
 
 /// What to record besides the outcome.
@@ -436,6 +558,22 @@ pub fn run_n<T: Real, const N: usize>(
     s: &SolverSettings,
     record: Record,
 ) -> (Outcome, Vec<Sample>) {
+    let (o, samples, _) = run_inner::<T, N>(p, ev, s, record, false);
+    (o, samples)
+}
+
+fn run_mass_n<T: Real, const N: usize>(p: &RobotParams, ev: &EventSpec, s: &SolverSettings) -> (Outcome, Option<MassBalance>) {
+    let (o, _, m) = run_inner::<T, N>(p, ev, s, Record::None, true);
+    (o, m)
+}
+
+fn run_inner<T: Real, const N: usize>(
+    p: &RobotParams,
+    ev: &EventSpec,
+    s: &SolverSettings,
+    record: Record,
+    check_mass: bool,
+) -> (Outcome, Vec<Sample>, Option<MassBalance>) {
     let robot = Robot::<T, N>::new(p);
     let method = clamp_tolerances::<T>(s.method);
     let s = &SolverSettings { method, ..*s };
@@ -467,16 +605,23 @@ pub fn run_n<T: Real, const N: usize>(
         let y_start = y;
         let mut obs = CycleObserver::new(ev, &y);
         let mut sampler = Sampler { robot: &robot, next: 0, dt: period / (samples_per_cycle.max(1) as f64), offset: (cycle - 1) as f64 * period, piece_t0: 0.0, out: vec![] };
+        let mut mass = MassObserver { robot: &robot, inflow: 0.0, throughput: 0.0, quadrature: 0.0 };
         for (t0, len, w, sys) in &pieces {
             obs.window = *w;
             obs.offset = *t0;
-            let r = if let Record::AllCycles { .. } = record {
+            mass.robot = sys;
+            let all = matches!(record, Record::AllCycles { .. });
+            if all {
                 sampler.robot = sys;
                 sampler.piece_t0 = *t0;
-                let mut both = Both(&mut obs, &mut sampler);
-                integrate(&s.method, sys, T::zero(), *len, y, &mut both, &mut stats, &mut budget)
-            } else {
-                integrate(&s.method, sys, T::zero(), *len, y, &mut obs, &mut stats, &mut budget)
+            }
+            let r = match (all, check_mass) {
+                (false, false) => integrate(&s.method, sys, T::zero(), *len, y, &mut obs, &mut stats, &mut budget),
+                (true, false) => integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut sampler), &mut stats, &mut budget),
+                (false, true) => integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut mass), &mut stats, &mut budget),
+                (true, true) => {
+                    integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut Both(&mut sampler, &mut mass)), &mut stats, &mut budget)
+                }
             };
             match r {
                 Ok(y1) => y = y1,
@@ -492,11 +637,17 @@ pub fn run_n<T: Real, const N: usize>(
                     o.cycles = cycle;
                     o.stats = stats;
                     all_samples.extend(sampler.out);
-                    return (o, all_samples);
+                    return (o, all_samples, None);
                 }
             }
         }
         all_samples.extend(sampler.out);
+        let balance = check_mass.then(|| MassBalance {
+            inflow: mass.inflow,
+            throughput: mass.throughput,
+            quadrature: mass.quadrature,
+            stored: (0..N).map(|i| p.vref[i] * (y[i].f64() - y_start[i].f64())).sum(),
+        });
         let residual = (0..N).map(|i| (y[i] - y_start[i]).abs().f64()).fold(0.0, f64::max);
         let done_fixed = s.cycles.is_some() && cycle == max_cycles;
         let converged = s.cycles.is_none() && cycle >= s.min_cycles && residual <= steady_tol;
@@ -522,7 +673,7 @@ pub fn run_n<T: Real, const N: usize>(
             if let Record::SteadyCycle { .. } = record {
                 all_samples = sample_cycle::<T, N>(&robot, &pieces, &s.method, last_start, period, samples_per_cycle);
             }
-            return (o, all_samples);
+            return (o, all_samples, balance);
         }
         if cycle == max_cycles {
             let msg = format!("cycle cap {max_cycles} reached; last cycle changed the state by {residual:.3e} > {steady_tol:.1e}");
@@ -530,7 +681,7 @@ pub fn run_n<T: Real, const N: usize>(
             if let Record::SteadyCycle { .. } = record {
                 all_samples = sample_cycle::<T, N>(&robot, &pieces, &s.method, last_start, period, samples_per_cycle);
             }
-            return (o, all_samples);
+            return (o, all_samples, balance);
         }
         // Anderson(1) acceleration of the cycle map x -> Phi(x) (only in steady-state mode and
         // when not recording every cycle): start the next cycle from
@@ -650,6 +801,16 @@ impl Precision {
 /// Evaluate one case (dispatching on segment count and precision).
 pub fn run_case(p: &RobotParams, ev: &EventSpec, s: &SolverSettings, precision: Precision) -> Outcome {
     run_record(p, ev, s, precision, Record::None).0
+}
+
+/// Evaluate one case and check the mass balance of its evaluated cycle ([`MassBalance`];
+/// None when the integration failed). Costs three flow evaluations per accepted step more.
+pub fn run_case_checked(p: &RobotParams, ev: &EventSpec, s: &SolverSettings, precision: Precision) -> (Outcome, Option<MassBalance>) {
+    let n = p.n();
+    match precision {
+        Precision::F64 => dispatch_n!(n, f64, run_mass_n, p, ev, s),
+        Precision::F32 => dispatch_n!(n, f32, run_mass_n, p, ev, s),
+    }
 }
 
 /// Evaluate one case and record its trajectory.

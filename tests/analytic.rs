@@ -364,3 +364,49 @@ fn a_small_laminar_region_changes_the_objective_little_and_a_large_one_more() {
     assert!(dj.iter().filter(|(_, pt)| *pt == 1.0).all(|(d, _)| *d < 1e-4), "{dj:?}");
     assert!(dj.iter().filter(|(_, pt)| *pt == 10_000.0).all(|(d, _)| *d > 1e-4), "{dj:?}");
 }
+
+/// On the paper's pure sqrt law the solution is not smooth where a valve's pressure drop
+/// reaches zero (flows ~ sqrt(dP)), so fixed-step orders fall below theory: measured over the
+/// first half cycle from rest (inflation to near equilibrium, t in [0, 1] s), reported in
+/// docs/PERFORMANCE.md. Asserted: every method still converges (error falls with h) and
+/// none keeps its smooth-model order.
+#[test]
+fn convergence_orders_on_the_pure_sqrt_law_are_measured_and_below_theory() {
+    let p = paper();
+    let sys = Robot::<f64, 3>::new(&p).on(&p.input.spans()[0]);
+    let checkpoints: Vec<f64> = (1..=10).map(|k| k as f64 * 0.1).collect();
+    let refs: Vec<[f64; 3]> = checkpoints
+        .iter()
+        .map(|&t| {
+            let mut st = Stats::default();
+            let mut b = softsweep::method::Budget { steps_left: u64::MAX };
+            rosenbrock::adaptive(&tableau::RODAS4, &sys, 0.0, t, [0.0; 3], 1e-13, 1e-15, &mut softsweep::method::NoObserver, &mut st, &mut b).unwrap()
+        })
+        .collect();
+    for (method, theory, hs) in <[(&str, f64, Vec<f64>); 4]>::from([
+        ("rk4", 4.0, vec![4e-5, 2e-5, 1e-5, 5e-6]),
+        ("dopri5", 5.0, vec![4e-5, 2e-5, 1e-5, 5e-6]),
+        ("rodas3", 3.0, vec![1e-3, 5e-4, 2.5e-4, 1.25e-4]),
+        ("rodas4", 4.0, vec![1e-3, 5e-4, 2.5e-4, 1.25e-4]),
+    ]) {
+        let errors: Vec<f64> = hs
+            .iter()
+            .map(|&h| {
+                let mut y = [0.0; 3];
+                let mut worst = 0.0f64;
+                let mut t0 = 0.0;
+                for (t1, r) in checkpoints.iter().zip(&refs) {
+                    y = fixed_from(method, &sys, t0, *t1, y, h);
+                    worst = worst.max(err(&y, r));
+                    t0 = *t1;
+                }
+                worst
+            })
+            .collect();
+        let orders = order_of(&errors);
+        eprintln!("pure sqrt law, {method}: h {hs:?} errors {errors:?}, orders {orders:?} (smooth model: {theory})");
+        assert!(errors.windows(2).all(|w| w[1] < w[0]), "{method}: no convergence {errors:?}");
+        let mean = orders.iter().sum::<f64>() / orders.len() as f64;
+        assert!(mean < theory - 0.5, "{method}: mean order {mean} on the pure law; expected a drop below {theory}");
+    }
+}

@@ -49,6 +49,8 @@ fn default_sweep_optimum_lies_near_table_iv() {
             sets: vec![],
             method: None,
             quiet: true,
+            accuracy: None,
+            error_estimate: false,
         },
     )
     .unwrap();

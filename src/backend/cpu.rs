@@ -7,12 +7,18 @@ use rayon::prelude::*;
 
 /// Evaluate one case of a scene by flat index.
 pub fn eval_case(scene: &Scene, idx: usize, precision: Precision) -> Outcome {
+    eval_case_at(scene, idx, precision, false)
+}
+
+/// Evaluate one case, at the scene's setting or (`tight`) at [`crate::sim::tighter`]'s.
+pub fn eval_case_at(scene: &Scene, idx: usize, precision: Precision, tight: bool) -> Outcome {
     let p = scene.params(idx);
     match p.validate() {
         Err((k, m)) => Outcome::invalid(p.n(), format!("{k}: {m}")),
         Ok(()) => {
             let c = p.resolve();
-            run_case(&c.robot, &c.events, &c.solver, precision)
+            let s = if tight { crate::sim::tighter(&c.solver) } else { c.solver };
+            run_case(&c.robot, &c.events, &s, precision)
         }
     }
 }
@@ -20,13 +26,18 @@ pub fn eval_case(scene: &Scene, idx: usize, precision: Precision) -> Outcome {
 /// Evaluate every case of a scene; `progress` is called with the number of cases finished
 /// (from worker threads, at most about 100 times).
 pub fn run_sweep(scene: &Scene, precision: Precision, progress: &(dyn Fn(usize) + Sync)) -> Vec<Outcome> {
+    run_sweep_at(scene, precision, false, progress)
+}
+
+/// [`run_sweep`] at the scene's setting or (`tight`) at the tighter one.
+pub fn run_sweep_at(scene: &Scene, precision: Precision, tight: bool, progress: &(dyn Fn(usize) + Sync)) -> Vec<Outcome> {
     let n = scene.case_count();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let every = (n / 100).max(1);
     (0..n)
         .into_par_iter()
         .map(|i| {
-            let o = eval_case(scene, i, precision);
+            let o = eval_case_at(scene, i, precision, tight);
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             if d % every == 0 || d == n {
                 progress(d);

@@ -4,11 +4,13 @@
 //! written in the scene), `k1..kN` (effective
 //! valve coefficients), `j_vol, v_fwd, v_rev, t_b, t_c, t_e, t_f`, `v<i>_min, v<i>_max` per
 //! actuator, `nonmonotone, cycles, status, message`, and with `output.work = true` the work
-//! counters `steps, rejected, rhs_evals, jac_evals`.
+//! counters `steps, rejected, rhs_evals, jac_evals`, and with `output.error_estimate = true`
+//! (or `--error-estimate`) the per-case accuracy estimate `j_vol_err, t_err` (empty where
+//! there is none; the message says why).
 
 use super::{fmt_f64, fmt_opt};
 use crate::scene::Scene;
-use crate::sim::Outcome;
+use crate::sim::{ErrorEstimate, Outcome};
 use std::io::Write;
 
 /// Header row of results.csv for a scene.
@@ -27,11 +29,14 @@ pub fn header(scene: &Scene) -> Vec<String> {
     if scene.output.work {
         h.extend(["steps", "rejected", "rhs_evals", "jac_evals"].map(String::from));
     }
+    if scene.output.error_estimate {
+        h.extend(["j_vol_err", "t_err"].map(String::from));
+    }
     h
 }
 
 /// One data row.
-pub fn row(scene: &Scene, idx: usize, o: &Outcome) -> Vec<String> {
+pub fn row(scene: &Scene, idx: usize, o: &Outcome, est: Option<&ErrorEstimate>) -> Vec<String> {
     let p = scene.params(idx);
     let mut r = vec![idx.to_string()];
     r.extend(scene.indices(idx).into_iter().map(|i| i.to_string()));
@@ -46,19 +51,29 @@ pub fn row(scene: &Scene, idx: usize, o: &Outcome) -> Vec<String> {
     r.push(if o.nonmonotone { "1" } else { "0" }.into());
     r.push(o.cycles.to_string());
     r.push(o.status.as_str().into());
-    r.push(o.message.clone());
+    let note = est.map(|e| e.note.as_str()).unwrap_or("");
+    r.push(match (o.message.is_empty(), note.is_empty()) {
+        (_, true) => o.message.clone(),
+        (true, false) => note.to_string(),
+        (false, false) => format!("{}; {note}", o.message),
+    });
     if scene.output.work {
         r.extend([o.stats.steps, o.stats.rejected, o.stats.rhs_evals, o.stats.jac_evals].map(|v| v.to_string()));
+    }
+    if scene.output.error_estimate {
+        r.push(fmt_opt(est.and_then(|e| e.j_vol_err)));
+        r.push(fmt_opt(est.and_then(|e| e.t_err)));
     }
     r
 }
 
 /// Write results.csv rows to `w`.
-pub fn write(w: &mut dyn Write, scene: &Scene, outcomes: &[Outcome]) -> std::io::Result<()> {
+/// `est`, when the scene asks for the accuracy estimate, has one entry per case.
+pub fn write(w: &mut dyn Write, scene: &Scene, outcomes: &[Outcome], est: Option<&[ErrorEstimate]>) -> std::io::Result<()> {
     let mut cw = csv::Writer::from_writer(w);
     cw.write_record(header(scene))?;
     for (i, o) in outcomes.iter().enumerate() {
-        cw.write_record(row(scene, i, o))?;
+        cw.write_record(row(scene, i, o, est.map(|e| &e[i])))?;
     }
     cw.flush()?;
     Ok(())

@@ -769,6 +769,51 @@ impl Scene {
     }
 }
 
+/// Accuracy presets (`--accuracy`): RODAS4 at three tolerances chosen from the
+/// work-precision study of the default scene (`softsweep bench`, docs/PERFORMANCE.md, which
+/// records the measured error and speed of each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Accuracy {
+    /// Screening: rtol 1e-6.
+    Fast,
+    /// The default: rtol 5e-8.
+    Balanced,
+    /// Reference quality: rtol 1e-10.
+    Precise,
+}
+
+impl Accuracy {
+    /// (rtol, atol, steady_tol) of RODAS4.
+    pub fn settings(&self) -> (f64, f64, f64) {
+        match self {
+            Accuracy::Fast => (1e-6, 1e-8, 1e-7),
+            Accuracy::Balanced => (DEFAULT_RTOL, DEFAULT_RTOL * 1e-2, DEFAULT_STEADY_TOL),
+            Accuracy::Precise => (1e-10, 1e-12, 1e-11),
+        }
+    }
+    /// Name as on the command line.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Accuracy::Fast => "fast",
+            Accuracy::Balanced => "balanced",
+            Accuracy::Precise => "precise",
+        }
+    }
+}
+
+impl Scene {
+    /// Apply an accuracy preset: method RODAS4 with the preset's tolerances (cycles, caps and
+    /// step budget stay as the scene says).
+    pub fn apply_accuracy(&mut self, a: Accuracy) {
+        let (rtol, atol, steady) = a.settings();
+        self.base.method = "rodas4".into();
+        self.base.rtol = rtol;
+        self.base.atol = atol;
+        self.base.steady_tol = steady;
+    }
+}
+
 /// Default relative tolerance (see docs/PERFORMANCE.md for the measurement behind it).
 pub const DEFAULT_RTOL: f64 = 5e-8;
 /// Default steady-state tolerance on V.

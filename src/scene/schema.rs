@@ -244,6 +244,10 @@ pub struct OutputSpec {
     /// Add work-count columns (steps, rejected, rhs_evals, jac_evals) to results.csv.
     #[serde(default)]
     pub work: bool,
+    /// Add a per-case accuracy estimate (j_vol_err, t_err) to results.csv: every case is
+    /// evaluated a second time at a tighter setting (see `sim::tighter`).
+    #[serde(default)]
+    pub error_estimate: bool,
     /// Metrics drawn as heatmaps of a 2-D sweep (default j_vol, v_fwd, v_rev).
     #[serde(default = "default_heatmaps")]
     pub heatmaps: Vec<String>,
@@ -272,6 +276,6 @@ fn default_heatmaps() -> Vec<String> {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { dir: None, work: false, heatmaps: default_heatmaps(), slices: vec![] }
+        OutputSpec { dir: None, work: false, error_estimate: false, heatmaps: default_heatmaps(), slices: vec![] }
     }
 }
