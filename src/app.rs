@@ -278,7 +278,8 @@ fn run_gpu_robot(
     Ok(out.into_iter().map(|o| o.expect("every case evaluated")).collect())
 }
 
-fn cpu_name() -> String {
+/// The CPU's model name (from /proc/cpuinfo where present).
+pub fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))

@@ -2,7 +2,8 @@
 //!
 //! The pipeline is visible in the modules: [`scene`] (parse + validate) -> [`model`]
 //! (equations) -> [`method`] (integrators) -> [`sim`] (one case: cycles, events, objective)
-//! -> [`backend`] (cpu via rayon; gpu via wgpu) -> [`output`] (csv, json).
+//! -> [`backend`] (cpu via rayon; gpu via wgpu) -> [`output`] (csv, json, png); [`bench`]
+//! measures the speed-accuracy trade of all of it.
 #![warn(missing_docs)]
 
 pub mod method;
@@ -11,6 +12,7 @@ pub mod real;
 pub mod sim;
 pub mod app;
 pub mod backend;
+pub mod bench;
 pub mod error;
 pub mod output;
 pub mod scene;

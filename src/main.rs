@@ -34,7 +34,7 @@ enum Cmd {
         /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
         #[arg(long)]
         method: Option<String>,
-        /// Accuracy preset: RODAS4 at rtol 1e-6 (fast), 5e-8 (balanced, the default scene's
+        /// Accuracy preset: RODAS4 at rtol 2e-7 (fast), 5e-8 (balanced, the default scene's
         /// setting) or 1e-10 (precise); measured error and speed in docs/PERFORMANCE.md.
         /// Applied before --method and --set.
         #[arg(long, value_enum)]
@@ -72,6 +72,49 @@ enum Cmd {
         /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
         #[arg(long)]
         method: Option<String>,
+    },
+    /// Measure the speed-accuracy trade: every method, accuracy setting, precision and backend
+    /// on a stratified sample of the scene against a tight reference; writes bench.csv,
+    /// bench.md and work-precision.png.
+    Bench {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml).
+        scene: Option<PathBuf>,
+        /// Output folder (default: out/bench-<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Sample size (stratified by status and J_vol from a fast pre-pass).
+        #[arg(long, default_value_t = 64)]
+        cases: usize,
+        /// cpu; gpu (GPU rows only); auto (CPU rows, and GPU rows where an adapter exists).
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: BackendChoice,
+        /// Two settings per method instead of the full ladder.
+        #[arg(long)]
+        quick: bool,
+        /// Timed repetitions per configuration (best kept).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Also run the peer baselines (numba, SciPy) on cases of the default scene.
+        #[arg(long)]
+        peers: bool,
+        /// Folder of the peer scripts.
+        #[arg(long, default_value = "../shared/baselines")]
+        baselines: PathBuf,
+        /// Cases for the numba baseline.
+        #[arg(long, default_value_t = 50)]
+        numba_cases: usize,
+        /// Cases for the SciPy baseline (25-60 s a case on some; 0 skips it).
+        #[arg(long, default_value_t = 3)]
+        scipy_cases: usize,
+        /// Wall-clock limit per peer run, s.
+        #[arg(long, default_value_t = 600)]
+        peer_timeout: u64,
+        /// Override a scalar of the scene: key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// No progress lines.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// List the GPU adapters wgpu finds, with f64 support and limits.
     Devices {
@@ -125,6 +168,21 @@ fn main() {
                     o.stats.rhs_evals,
                     o.stats.jac_evals
                 );
+            }
+            Cmd::Bench { scene, out, cases, backend, quick, repeat, peers, baselines, numba_cases, scipy_cases, peer_timeout, sets, quiet } => {
+                let dir = out.clone();
+                let peers = peers.then(|| softsweep::bench::peers::PeerOptions {
+                    dir: baselines,
+                    numba_cases,
+                    scipy_cases,
+                    timeout_s: peer_timeout,
+                    work: dir.clone().unwrap_or_else(|| PathBuf::from("out/bench-peers")).join("peers"),
+                });
+                let rep = softsweep::bench::run(scene.as_deref(), &softsweep::bench::BenchOptions { out, cases, backend, quick, repeat, peers, sets, quiet })?;
+                println!("softsweep bench: {} configurations on {} cases -> {}", rep.rows.len(), rep.sample.len(), rep.dir.display());
+                for n in &rep.notes {
+                    println!("note: {n}");
+                }
             }
             Cmd::Devices { json } => {
                 let a = softsweep::backend::gpu::list_adapters();

@@ -95,7 +95,7 @@ fn failed_cases_keep_their_rows_are_nan_in_the_matrix_and_distinct_in_the_png() 
     let l = HeatLayout::new(900, 700);
     for r in &rows {
         let (i, j): (usize, usize) = (r[1].parse().unwrap(), r[2].parse().unwrap());
-        let (x0, y0, x1, y1) = l.cell(i, j, 2, 3);
+        let (x0, y0, _x1, y1) = l.cell(i, j, 2, 3);
         // A pixel inside the cell, off its diagonal and away from the optimum ring.
         let (x, y) = ((x0 + 3) as usize, (y0 + (y1 - y0) / 2) as usize);
         let p = &px[(y * w as usize + x) * 3..(y * w as usize + x) * 3 + 3];

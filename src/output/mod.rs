@@ -3,6 +3,7 @@
 //! it appears complete or not at all.
 
 pub mod atomic;
+pub mod bench;
 pub mod free;
 pub mod heatmap;
 pub mod plot;

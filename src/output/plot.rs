@@ -411,6 +411,62 @@ pub fn line_plot(lp: &LinePlot) -> Canvas {
     cv
 }
 
+/// A log-log plot of series of points joined by lines, with a marker on every point (the
+/// work-precision diagram of `softsweep bench`). Non-positive or non-finite points are left out.
+pub fn log_log_plot(series: &[Series], x_label: &str, y_label: &str, title: &str) -> Canvas {
+    let (w, h) = (960usize, 600usize);
+    let mut cv = Canvas::new(w, h);
+    let (left, top, pw, ph) = (100i64, 60i64, w as i64 - 100 - 250, h as i64 - 60 - 80);
+    let ok = |v: f64| v.is_finite() && v > 0.0;
+    let pts = series.iter().flat_map(|s| s.x.iter().zip(s.y.iter())).filter(|(x, y)| ok(**x) && ok(**y));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in pts {
+        x0 = x0.min(x.log10());
+        x1 = x1.max(x.log10());
+        y0 = y0.min(y.log10());
+        y1 = y1.max(y.log10());
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let (x0, x1) = (x0.floor(), x1.ceil().max(x0.floor() + 1.0));
+    let (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0));
+    let px = |x: f64| left + ((x.log10() - x0) / (x1 - x0) * pw as f64).round() as i64;
+    let py = |y: f64| top + ph - ((y.log10() - y0) / (y1 - y0) * ph as f64).round() as i64;
+    for d in (x0 as i64)..=(x1 as i64) {
+        let x = 10f64.powi(d as i32);
+        cv.line(px(x), top, px(x), top + ph, [230, 230, 230], 1, 0);
+        let s = format!("1e{d}");
+        cv.text(px(x) - Canvas::text_width(&s, 1) / 2, top + ph + 8, &s, 1, BLACK);
+    }
+    for d in (y0 as i64)..=(y1 as i64) {
+        let y = 10f64.powi(d as i32);
+        cv.line(left, py(y), left + pw, py(y), [230, 230, 230], 1, 0);
+        let s = format!("1e{d}");
+        cv.text(left - 8 - Canvas::text_width(&s, 1), py(y) - 4, &s, 1, BLACK);
+    }
+    let palette: Vec<[u8; 3]> = PALETTE.iter().copied().chain([[227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]]).collect();
+    for (k, s) in series.iter().enumerate() {
+        let c = palette[k % palette.len()];
+        let p: Vec<(f64, f64)> = s.x.iter().zip(s.y.iter()).map(|(a, b)| (*a, *b)).filter(|(a, b)| ok(*a) && ok(*b)).collect();
+        for w in p.windows(2) {
+            cv.line(px(w[0].0), py(w[0].1), px(w[1].0), py(w[1].1), c, 2, if k >= palette.len() { 5 } else { 0 });
+        }
+        for (a, b) in &p {
+            cv.rect(px(*a) - 3, py(*b) - 3, px(*a) + 3, py(*b) + 3, c);
+        }
+        let ly = top + 10 + k as i64 * 16;
+        cv.line(left + pw + 12, ly + 4, left + pw + 32, ly + 4, c, 3, 0);
+        cv.text(left + pw + 38, ly, &s.label, 1, BLACK);
+    }
+    cv.line(left, top + ph, left + pw, top + ph, BLACK, 1, 0);
+    cv.line(left, top, left, top + ph, BLACK, 1, 0);
+    cv.text(left + pw / 2 - Canvas::text_width(x_label, 2) / 2, top + ph + 30, x_label, 2, BLACK);
+    cv.text_up(16, top + ph / 2 + Canvas::text_width(y_label, 2) / 2, y_label, 2, BLACK);
+    cv.text(left, 16, title, 2, BLACK);
+    cv
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -771,11 +771,13 @@ impl Scene {
 
 /// Accuracy presets (`--accuracy`): RODAS4 at three tolerances chosen from the
 /// work-precision study of the default scene (`softsweep bench`, docs/PERFORMANCE.md, which
-/// records the measured error and speed of each).
+/// records the measured error and speed of each). atol = rtol / 100, steady_tol = rtol / 5.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Accuracy {
-    /// Screening: rtol 1e-6.
+    /// Screening: rtol 2e-7. RODAS4 on this model has an accuracy cliff between rtol 3e-7
+    /// (max |dJ_vol| 5e-6 on the benchmark sample) and 5e-7 (6e-4); looser settings save
+    /// few steps (steps grow only as rtol^-0.2) and cost 100x in error.
     Fast,
     /// The default: rtol 5e-8.
     Balanced,
@@ -786,11 +788,12 @@ pub enum Accuracy {
 impl Accuracy {
     /// (rtol, atol, steady_tol) of RODAS4.
     pub fn settings(&self) -> (f64, f64, f64) {
-        match self {
-            Accuracy::Fast => (1e-6, 1e-8, 1e-7),
-            Accuracy::Balanced => (DEFAULT_RTOL, DEFAULT_RTOL * 1e-2, DEFAULT_STEADY_TOL),
-            Accuracy::Precise => (1e-10, 1e-12, 1e-11),
-        }
+        let rtol = match self {
+            Accuracy::Fast => 2e-7,
+            Accuracy::Balanced => DEFAULT_RTOL,
+            Accuracy::Precise => 1e-10,
+        };
+        (rtol, rtol * 1e-2, rtol * 0.2)
     }
     /// Name as on the command line.
     pub fn as_str(&self) -> &'static str {
