@@ -3,9 +3,10 @@
 
 use crate::backend::{cpu, BackendChoice};
 use crate::error::Error;
-use crate::output::{atomic::write_atomic, fmt_f64, results, summary};
+use crate::output::{atomic::write_atomic, fmt_f64, summary};
 use crate::scene::Scene;
-use crate::sim::{run_record, Precision, Record};
+use crate::sim::{run_record, Outcome, Precision, Record};
+use crate::stream::FailurePolicy;
 use std::path::{Path, PathBuf};
 
 /// Load a robot scene file, or the embedded default when `path` is None (a FREE scene is
@@ -51,6 +52,36 @@ pub struct RunOptions {
     pub accuracy: Option<crate::scene::Accuracy>,
     /// Add the per-case accuracy estimate (as `output.error_estimate = true`).
     pub error_estimate: bool,
+    /// Cases per chunk (default: the scene's run.chunk, else 65,536).
+    pub chunk: Option<usize>,
+    /// Skip the chunks a previous run of the same identity finished.
+    pub resume: bool,
+    /// `K/N`: evaluate one shard of the chunks.
+    pub shard: Option<String>,
+    /// Failure policy (default: the scene's run.on_failure, else record).
+    pub on_failure: Option<FailurePolicy>,
+    /// Keep the chunk files after results.csv is written.
+    pub keep_chunks: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            backend: BackendChoice::Cpu,
+            precision: Precision::F64,
+            out: None,
+            sets: vec![],
+            method: None,
+            quiet: true,
+            accuracy: None,
+            error_estimate: false,
+            chunk: None,
+            resume: false,
+            shard: None,
+            on_failure: None,
+            keep_chunks: false,
+        }
+    }
 }
 
 /// What a run produced.
@@ -71,14 +102,7 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
             crate::scene::AnyScene::Free(s) => return run_free(*s, opt),
         },
     };
-    if let Some(a) = opt.accuracy {
-        scene.apply_accuracy(a);
-    }
-    if let Some(m) = &opt.method {
-        scene.set_method(m)?;
-    }
-    scene.apply_overrides(&opt.sets)?;
-    scene.output.error_estimate |= opt.error_estimate;
+    prepare(&mut scene, opt.accuracy, opt.method.as_deref(), &opt.sets, opt.error_estimate)?;
     // The GPU kernels: fixed-step RK4, adaptive DOPRI5 and RODAS4 (the default); rodas3 runs
     // on the CPU only.
     let on_gpu = matches!(scene.base.method.as_str(), "rk4" | "rodas4" | "dopri5");
@@ -112,62 +136,187 @@ pub fn run(scene_path: Option<&Path>, opt: &RunOptions) -> Result<RunReport, Err
     };
     let backend = if gpu.is_some() { "gpu" } else { "cpu" };
     let n = scene.case_count();
-    let t0 = std::time::Instant::now();
-    let progress = Progress::new(n as u64, opt.quiet);
-    let outcomes = match &gpu {
-        None => cpu::run_sweep(&scene, opt.precision, &|d| progress.update(d as u64)),
-        Some(ctx) => run_gpu_robot(ctx, &scene, opt.precision == Precision::F64, false, &|d| progress.update(d as u64))?,
+    // The GPU wants large batches (its time slices wait for the slowest case of a batch).
+    let default_chunk = if gpu.is_some() { crate::stream::DEFAULT_GPU_CHUNK } else { crate::stream::DEFAULT_CHUNK };
+    let chunk = opt.chunk.or(scene.run.chunk).unwrap_or(default_chunk).max(1);
+    let policy = opt.on_failure.or(scene.run.on_failure).unwrap_or(FailurePolicy::Record);
+    let shard = opt.shard.as_deref().map(crate::stream::parse_shard).transpose()?;
+    let backend_id = match &gpu {
+        Some(g) => format!("gpu:{}", g.adapter),
+        None => "cpu".to_string(),
     };
-    progress.finish();
-    let elapsed = t0.elapsed().as_secs_f64();
-    // Per-case accuracy estimate: a second evaluation at the tighter setting, in f64, on the
-    // same backend where it has f64 (else on the CPU).
-    let estimates = if scene.output.error_estimate {
-        let progress = Progress::new(n as u64, opt.quiet);
-        let tight = match gpu.as_ref().filter(|g| g.f64) {
-            Some(ctx) => run_gpu_robot(ctx, &scene, true, true, &|d| progress.update(d as u64))?,
-            None => cpu::run_sweep_at(&scene, Precision::F64, true, &|d| progress.update(d as u64)),
-        };
-        progress.finish();
-        Some(outcomes.iter().zip(&tight).map(|(a, b)| crate::sim::estimate(a, b)).collect::<Vec<_>>())
-    } else {
-        None
-    };
-    let elapsed_estimate = t0.elapsed().as_secs_f64() - elapsed;
+    let ident = crate::stream::identity(&scene, opt.precision.as_str(), &backend_id, chunk);
     let dir = out_dir(&scene, opt.out.as_deref());
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
-    write_atomic(&dir.join("results.csv"), |w| results::write(w, &scene, &outcomes, estimates.as_deref()))?;
-    let mut files = vec!["results.csv".to_string()];
-    files.extend(crate::output::heatmap::write_all(&dir, &scene, &outcomes)?);
-    let info = summary::RunInfo {
-        backend: backend.into(),
-        precision: opt.precision.as_str().into(),
-        device: gpu.as_ref().map(|g| g.adapter.clone()).unwrap_or_else(cpu_name),
-        threads: rayon::current_num_threads(),
-        elapsed_s: elapsed,
-        files,
+    let progress = Progress::new(n as u64, opt.quiet);
+    let f64_ = opt.precision == Precision::F64;
+    let mut eval = |range: std::ops::Range<usize>| -> Result<(Vec<Outcome>, Option<Vec<crate::sim::ErrorEstimate>>), Error> {
+        let base = range.start;
+        let report = |d: usize| {
+            if shard.is_none() {
+                progress.update((base + d) as u64)
+            }
+        };
+        let mut outs = match &gpu {
+            None => cpu::run_range(&scene, opt.precision, range.clone(), false, &report),
+            Some(ctx) => run_gpu_robot(ctx, &scene, range.clone(), f64_, false, &report)?,
+        };
+        apply_failure_policy(&scene, policy, base, &mut outs, gpu.is_some() || !f64_)?;
+        // Per-case accuracy estimate: a second evaluation at the tighter setting, in f64, on
+        // the same backend where it has f64 (else on the CPU).
+        let est = if scene.output.error_estimate {
+            let tight = match gpu.as_ref().filter(|g| g.f64) {
+                Some(ctx) => run_gpu_robot(ctx, &scene, range.clone(), true, true, &|_| {})?,
+                None => cpu::run_range(&scene, Precision::F64, range.clone(), true, &|_| {}),
+            };
+            Some(outs.iter().zip(&tight).map(|(a, b)| crate::sim::estimate(a, b)).collect())
+        } else {
+            None
+        };
+        Ok((outs, est))
     };
-    let mut sum = summary::summary(&scene, &outcomes, &info);
-    // GPU time of the dispatches (timestamp queries), where the adapter measures it.
-    sum["accuracy"] = opt.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null);
-    if let Some(est) = &estimates {
-        let js: Vec<f64> = est.iter().filter_map(|e| e.j_vol_err).collect();
-        let max = js.iter().cloned().fold(0.0f64, f64::max);
-        let mut sorted = js.clone();
-        sorted.sort_by(f64::total_cmp);
-        sum["error_estimate"] = serde_json::json!({
-            "method": "second evaluation at rtol/100, atol/100, steady_tol/100 (rk4: dt/4) in f64; j_vol_err = 2 |J - J_tight|",
-            "cases": js.len(),
-            "max_j_vol_err": max,
-            "median_j_vol_err": sorted.get(sorted.len() / 2).copied(),
-            "elapsed_s": elapsed_estimate,
+    let sopt = crate::stream::StreamOptions { chunk, resume: opt.resume, shard };
+    let mine = crate::stream::run_chunks(&scene, &dir, &ident, &sopt, &mut eval, &|d| {
+        if shard.is_some() {
+            progress.update(d as u64)
+        }
+    })?;
+    progress.finish();
+    let device = gpu.as_ref().map(|g| g.adapter.clone()).unwrap_or_else(cpu_name);
+    let threads = rayon::current_num_threads();
+    let extra = vec![
+        ("accuracy", opt.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null)),
+        ("on_failure", serde_json::Value::from(policy.as_str())),
+        // GPU time of the dispatches (timestamp queries), where the adapter measures it.
+        ("gpu_kernel_s", gpu.as_ref().and_then(|g| g.kernel_seconds()).map(serde_json::Value::from).unwrap_or(serde_json::Value::Null)),
+    ];
+    if let Some((k, m)) = shard {
+        let part = crate::stream::Part {
+            identity: ident.clone(),
+            shard: (k, m),
+            chunks: mine.clone(),
+            total: n,
+            chunk,
+            scene: scene.source.clone(),
+            scene_text: scene.text.clone(),
+            sets: opt.sets.clone(),
+            method: opt.method.clone(),
+            accuracy: opt.accuracy,
+            error_estimate: opt.error_estimate,
+            precision: opt.precision,
+            backend: backend.into(),
+            backend_id: backend_id.clone(),
+            device,
+            threads,
+            on_failure: policy,
+        };
+        crate::stream::write_part(&dir, &part)?;
+        let cases: usize = mine.iter().map(|c| (((c + 1) * chunk).min(n)) - c * chunk).sum();
+        return Ok(RunReport {
+            dir,
+            summary: serde_json::json!({ "cases": cases, "shard": format!("{k}/{m}"), "chunks": mine.len(), "elapsed_s": null, "cases_per_s": null, "backend": backend, "precision": opt.precision.as_str(), "status_counts": null, "best": null }),
         });
     }
-    sum["gpu_kernel_s"] = gpu.as_ref().and_then(|g| g.kernel_seconds()).map(serde_json::Value::from).unwrap_or(serde_json::Value::Null);
-    write_atomic(&dir.join("summary.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
-        std::io::Write::write_all(w, b"\n")
-    })?;
+    let chunks = crate::stream::collect(std::slice::from_ref(&dir), n, chunk, Some(&ident))?;
+    let info = summary::RunInfo { backend: backend.into(), precision: opt.precision.as_str().into(), device, threads, elapsed_s: 0.0, files: vec![] };
+    let sum = crate::stream::finalize(&scene, &chunks, &dir, info, &extra)?;
+    if !opt.keep_chunks {
+        crate::stream::remove_chunks(&dir);
+    }
+    Ok(RunReport { dir, summary: sum })
+}
+
+/// The command line's changes to a scene, in order: accuracy preset, method, `--set`s, the
+/// error estimate (`run` and `merge` rebuild a part's scene the same way).
+fn prepare(scene: &mut Scene, accuracy: Option<crate::scene::Accuracy>, method: Option<&str>, sets: &[String], error_estimate: bool) -> Result<(), Error> {
+    if let Some(a) = accuracy {
+        scene.apply_accuracy(a);
+    }
+    if let Some(m) = method {
+        scene.set_method(m)?;
+    }
+    scene.apply_overrides(sets)?;
+    scene.output.error_estimate |= error_estimate;
+    Ok(())
+}
+
+/// Cases whose integration failed (max_steps, step_too_small, non_finite) under the scene's
+/// failure policy: `abort` stops with an error naming the case, `retry` evaluates them again
+/// on the CPU in f64 (only where that differs from how they ran: `can_retry`), `record`
+/// keeps them.
+fn apply_failure_policy(scene: &Scene, policy: FailurePolicy, first: usize, outs: &mut [Outcome], can_retry: bool) -> Result<(), Error> {
+    use crate::sim::Status;
+    for (k, o) in outs.iter_mut().enumerate() {
+        if !matches!(o.status, Status::MaxSteps | Status::StepTooSmall | Status::NonFinite) {
+            continue;
+        }
+        match policy {
+            FailurePolicy::Record => {}
+            FailurePolicy::Abort => return Err(Error::CaseFailed { case: first + k, status: o.status.as_str().into(), message: o.message.clone() }),
+            FailurePolicy::Retry if can_retry => {
+                let mut r = cpu::eval_case_at(scene, first + k, Precision::F64, false);
+                let note = format!("retried on the CPU in f64 after {}: {}", o.status.as_str(), o.message);
+                r.message = if r.message.is_empty() { note } else { format!("{}; {note}", r.message) };
+                *o = r;
+            }
+            FailurePolicy::Retry => {}
+        }
+    }
+    Ok(())
+}
+
+/// `softsweep merge`: combine the parts of a sharded run (folders written by `run --shard`)
+/// into the results.csv, heatmaps and summary.json of one run, after checking that they are
+/// parts of one run and cover every case exactly once.
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<RunReport, Error> {
+    if dirs.is_empty() {
+        return Err(Error::Merge("no part folders given".into()));
+    }
+    let parts: Vec<crate::stream::Part> = dirs.iter().map(|d| crate::stream::read_part(d)).collect::<Result<_, _>>()?;
+    let p0 = &parts[0];
+    for (d, p) in dirs.iter().zip(&parts).skip(1) {
+        if p.identity != p0.identity {
+            return Err(Error::Merge(format!(
+                "{} is a part of another run than {} (identity {} vs {}): the scene, its overrides, precision, backend, chunk size or version differ",
+                d.display(),
+                dirs[0].display(),
+                &p.identity[..12],
+                &p0.identity[..12]
+            )));
+        }
+    }
+    // Rebuild the scene the parts ran (its text and the same overrides) and check it.
+    let file = p0.scene.clone();
+    let mut scene = match crate::scene::AnyScene::from_str(&p0.scene_text, &file, std::path::Path::new(&file).file_stem().and_then(|s| s.to_str()).unwrap_or("scene"))? {
+        crate::scene::AnyScene::Robot(s) => *s,
+        crate::scene::AnyScene::Free(_) => return Err(Error::Merge("FREE scenes are not sharded".into())),
+    };
+    if file == crate::scene::DEFAULT_SCENE_NAME {
+        scene = Scene::default_scene();
+    }
+    prepare(&mut scene, p0.accuracy, p0.method.as_deref(), &p0.sets, p0.error_estimate)?;
+    let ident = crate::stream::identity(&scene, p0.precision.as_str(), &p0.backend_id, p0.chunk);
+    if ident != p0.identity {
+        return Err(Error::Merge(format!("{}: the scene rebuilt from the part does not reproduce its identity (another softsweep version?)", dirs[0].display())));
+    }
+    let n = scene.case_count();
+    let chunks = crate::stream::collect(dirs, n, p0.chunk, Some(&ident))?;
+    let dir = out.map(Path::to_path_buf).unwrap_or_else(|| out_dir(&scene, None));
+    let same = |f: &dyn Fn(&crate::stream::Part) -> String| if parts.iter().all(|p| f(p) == f(p0)) { f(p0) } else { "mixed".into() };
+    let info = summary::RunInfo {
+        backend: p0.backend.clone(),
+        precision: p0.precision.as_str().into(),
+        device: same(&|p| p.device.clone()),
+        threads: if parts.iter().all(|p| p.threads == p0.threads) { p0.threads } else { 0 },
+        elapsed_s: 0.0,
+        files: vec![],
+    };
+    let extra = vec![
+        ("accuracy", p0.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null)),
+        ("on_failure", serde_json::Value::from(p0.on_failure.as_str())),
+        ("gpu_kernel_s", serde_json::Value::Null),
+    ];
+    let sum = crate::stream::finalize(&scene, &chunks, &dir, info, &extra)?;
     Ok(RunReport { dir, summary: sum })
 }
 
@@ -225,6 +374,7 @@ impl Progress {
 fn run_gpu_robot(
     ctx: &crate::backend::gpu::GpuContext,
     scene: &Scene,
+    range: std::ops::Range<usize>,
     f64_: bool,
     tight: bool,
     progress: &dyn Fn(usize),
@@ -236,10 +386,10 @@ fn run_gpu_robot(
     let order = scene.base.accumulators.iter().map(|a| a.coefficients.len()).max().unwrap_or(1);
     let per_case = (2 * nseg + nseg * order + 13 + 16).max(6 * nseg + 24) * 8;
     let chunk = ctx.max_cases(per_case).min(100_000);
-    let n = scene.case_count();
-    let mut out: Vec<Option<crate::sim::Outcome>> = vec![None; n];
+    let (first, n) = (range.start, range.end);
+    let mut out: Vec<Option<crate::sim::Outcome>> = vec![None; n - first];
     let mut done = 0;
-    let mut start = 0;
+    let mut start = first;
     while start < n {
         let end = (start + chunk).min(n);
         let mut idx = vec![];
@@ -247,7 +397,7 @@ fn run_gpu_robot(
         for i in start..end {
             let p = scene.params(i);
             match p.validate() {
-                Err((k, m)) => out[i] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
+                Err((k, m)) => out[i - first] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
                 Ok(()) => {
                     let mut c = p.resolve();
                     if tight {
@@ -269,7 +419,7 @@ fn run_gpu_robot(
         }
         .map_err(|e| Error::Unsupported(format!("--backend gpu: {e}")))?;
         for (i, o) in idx.into_iter().zip(res) {
-            out[i] = Some(o);
+            out[i - first] = Some(o);
         }
         done += end - start;
         progress(done);

@@ -62,4 +62,25 @@ pub enum Error {
     /// A requested feature or backend is not available.
     #[error("{0}")]
     Unsupported(String),
+    /// A chunk file of a streamed run is unreadable, incomplete or of another run.
+    #[error("{}: {message}", path.display())]
+    Chunk {
+        /// Path.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// `softsweep merge`: the parts do not form one complete run.
+    #[error("merge: {0}")]
+    Merge(String),
+    /// A case failed under `on_failure = "abort"`.
+    #[error("case {case} failed ({status}): {message}; stopped (on_failure = abort; finished chunks are kept for --resume)")]
+    CaseFailed {
+        /// Flat case index.
+        case: usize,
+        /// Status.
+        status: String,
+        /// Why.
+        message: String,
+    },
 }

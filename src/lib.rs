@@ -16,3 +16,4 @@ pub mod bench;
 pub mod error;
 pub mod output;
 pub mod scene;
+pub mod stream;

@@ -43,9 +43,37 @@ enum Cmd {
         /// tighter setting (rtol/100 in f64; costs about 2.5-3.5x the run).
         #[arg(long)]
         error_estimate: bool,
+        /// Cases per chunk (results are published chunk by chunk; default run.chunk, else 65536).
+        #[arg(long)]
+        chunk: Option<usize>,
+        /// Skip the chunks that an interrupted run of the same scene and settings finished.
+        #[arg(long)]
+        resume: bool,
+        /// Evaluate shard K of N (chunks c with c mod N = K) into --out; combine the parts
+        /// with `softsweep merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Failed integrations: abort, record (status + NaN, the default) or retry (again on
+        /// the CPU in f64). Overrides the scene's run.on_failure.
+        #[arg(long, value_enum)]
+        on_failure: Option<softsweep::stream::FailurePolicy>,
+        /// Keep the chunk files after results.csv is written.
+        #[arg(long)]
+        keep_chunks: bool,
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
+    },
+    /// Combine the parts of a sharded run (folders of `run --shard K/N`) into one run's
+    /// results.csv, heatmaps and summary.json, after checking that they belong to one run and
+    /// cover every case exactly once.
+    Merge {
+        /// Part folders.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output folder (default: out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Integrate one case and write its trajectory (time, input, V_i, P_i, q_i).
     Simulate {
@@ -133,9 +161,24 @@ fn main() {
     let cli = Cli::parse();
     let r: Result<(), softsweep::error::Error> = (|| {
         match cli.cmd {
-            Cmd::Run { scene, backend, precision, out, sets, method, accuracy, error_estimate, quiet } => {
-                let rep = app::run(scene.as_deref(), &app::RunOptions { backend, precision, out, sets, method, quiet, accuracy, error_estimate })?;
+            Cmd::Merge { parts, out } => {
+                let rep = app::merge(&parts, out.as_deref())?;
                 let s = &rep.summary;
+                println!("softsweep merge: {} parts, {} cases -> {}", parts.len(), s["cases"], rep.dir.display());
+                println!("status: {}", s["status_counts"]);
+                println!("best: {}", s["best"]);
+            }
+            Cmd::Run { scene, backend, precision, out, sets, method, accuracy, error_estimate, chunk, resume, shard, on_failure, keep_chunks, quiet } => {
+                let sharded = shard.is_some();
+                let rep = app::run(
+                    scene.as_deref(),
+                    &app::RunOptions { backend, precision, out, sets, method, quiet, accuracy, error_estimate, chunk, resume, shard, on_failure, keep_chunks },
+                )?;
+                let s = &rep.summary;
+                if sharded {
+                    println!("softsweep: shard {}: {} chunks, {} cases -> {} (combine the parts with `softsweep merge`)", s["shard"].as_str().unwrap_or(""), s["chunks"], s["cases"], rep.dir.display());
+                    return Ok(());
+                }
                 println!(
                     "softsweep: {} cases in {:.3} s ({:.0} cases/s, {} {}) -> {}",
                     s["cases"],

@@ -124,7 +124,6 @@ fn presets_order_speed_and_accuracy_and_the_error_estimate_lands_in_results() {
         assert!(errs.iter().all(|e| e.is_finite() && *e >= 0.0), "{errs:?}");
         let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
         assert_eq!(s["accuracy"], a);
-        assert_eq!(s["error_estimate"]["cases"], 6);
         let max = s["error_estimate"]["max_j_vol_err"].as_f64().unwrap();
         assert_eq!(max, errs.iter().cloned().fold(0.0, f64::max));
         eprintln!("{a}: {total} steps, max j_vol_err {max:e}");

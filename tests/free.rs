@@ -208,7 +208,7 @@ fn degenerate_and_locked_cases_get_a_status() {
 
 fn run_paper(backend: softsweep::backend::BackendChoice, precision: softsweep::sim::Precision) -> (tempfile::TempDir, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
-    let opt = softsweep::app::RunOptions { backend, precision, out: Some(dir.path().to_path_buf()), sets: vec![], method: None, quiet: true, accuracy: None, error_estimate: false };
+    let opt = softsweep::app::RunOptions { backend, precision, out: Some(dir.path().to_path_buf()), ..Default::default() };
     let rep = softsweep::app::run(Some(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/paper-free.toml"))), &opt).unwrap();
     (dir, rep.summary)
 }
@@ -286,7 +286,7 @@ all = true
     )
     .unwrap();
     let out = dir.path().join("out");
-    let opt = softsweep::app::RunOptions { backend: softsweep::backend::BackendChoice::Cpu, precision: softsweep::sim::Precision::F64, out: Some(out.clone()), sets: vec![], method: None, quiet: true, accuracy: None, error_estimate: false };
+    let opt = softsweep::app::RunOptions { backend: softsweep::backend::BackendChoice::Cpu, precision: softsweep::sim::Precision::F64, out: Some(out.clone()), ..Default::default() };
     let rep = softsweep::app::run(Some(&path), &opt).unwrap();
     let res = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(res.lines().count(), 10);

@@ -46,11 +46,7 @@ fn default_sweep_optimum_lies_near_table_iv() {
             backend: softsweep::backend::BackendChoice::Cpu,
             precision: Precision::F64,
             out: Some(dir.path().to_path_buf()),
-            sets: vec![],
-            method: None,
-            quiet: true,
-            accuracy: None,
-            error_estimate: false,
+            ..Default::default()
         },
     )
     .unwrap();

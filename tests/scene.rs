@@ -95,9 +95,10 @@ fn empty_and_bad_axes_are_rejected() {
 }
 
 #[test]
-fn a_sweep_too_large_for_memory_is_refused() {
+fn a_sweep_beyond_the_index_limit_is_refused() {
     let t = GOOD.replace("values = [1.0e-5, 1.2e-5]", "start = 1e-6\nstop = 2e-5\ncount = 100000000").replace("step = 1e-6", "count = 100000000");
-    expect_invalid(&t, "sweep.axes", "fit in memory");
+    // 1e16 cases: beyond 2^40 (streamed runs hold one chunk, so memory is not the limit).
+    expect_invalid(&t, "sweep.axes", "10000000000000000 cases, more than the 1099511627776 a sweep may index");
     let t = format!("{}\n", GOOD.replace("[[sweep.axes]]\nkey = \"valves.area2\"", "[sweep]\nmax_cases = 3\n[[sweep.axes]]\nkey = \"valves.area2\""));
     expect_invalid(&t, "sweep.axes", "6 cases, more than the 3 allowed by sweep.max_cases");
 }

@@ -47,6 +47,25 @@ pub fn run_sweep_at(scene: &Scene, precision: Precision, tight: bool, progress: 
         .collect()
 }
 
+/// Evaluate the cases `range` of a scene (all threads, in case order); `progress` gets the
+/// number finished.
+pub fn run_range(scene: &Scene, precision: Precision, range: std::ops::Range<usize>, tight: bool, progress: &(dyn Fn(usize) + Sync)) -> Vec<Outcome> {
+    let n = range.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let every = (n / 100).max(1);
+    range
+        .into_par_iter()
+        .map(|i| {
+            let o = eval_case_at(scene, i, precision, tight);
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if d % every == 0 || d == n {
+                progress(d);
+            }
+            o
+        })
+        .collect()
+}
+
 /// The FREE wrap-angle sweep on the CPU (seed 000 eq. 9-20), generic over the precision.
 pub mod free {
     use crate::model::free::{finish, solve, Fiber, FreeOutcome, Kinematics, Objective, Status};

@@ -277,7 +277,7 @@ pub fn evaluate(cases: &[Case], precision: Precision, backend: &str, gpu: Option
 pub struct ErrorStats {
     /// Largest |dJ_vol| over cases where both have an objective.
     pub max_dj: f64,
-    /// Median |dJ_vol|.
+    /// Median |dJ_vol| over the cases whose reference J_vol is not 0.
     pub median_dj: f64,
     /// Largest event-time difference in s over events found by both.
     pub max_dt: f64,
@@ -299,7 +299,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Compare outcomes with the reference case by case.
 pub fn compare(reference: &[Outcome], got: &[Outcome]) -> ErrorStats {
-    let (mut dj, mut dt, mut differ, mut failed) = (vec![], vec![], 0usize, 0usize);
+    let (mut dj, mut dj_med, mut dt, mut differ, mut failed) = (vec![], vec![], vec![], 0usize, 0usize);
     for (r, g) in reference.iter().zip(got) {
         if r.status != g.status {
             differ += 1;
@@ -308,6 +308,11 @@ pub fn compare(reference: &[Outcome], got: &[Outcome]) -> ErrorStats {
             failed += 1;
         }
         if r.status.has_objective() && g.status.has_objective() {
+            // The median is over cases with J != 0 in the reference: where no window exists
+            // every setting agrees exactly, and half the default sample is such cases.
+            if r.j_vol != 0.0 {
+                dj_med.push((r.j_vol - g.j_vol).abs());
+            }
             dj.push((r.j_vol - g.j_vol).abs());
             for (a, b) in [(r.t_b, g.t_b), (r.t_c, g.t_c), (r.t_e, g.t_e), (r.t_f, g.t_f)] {
                 if let (Some(a), Some(b)) = (a, b) {
@@ -319,7 +324,7 @@ pub fn compare(reference: &[Outcome], got: &[Outcome]) -> ErrorStats {
     let max = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().cloned().fold(0.0f64, f64::max) };
     ErrorStats {
         max_dj: max(&dj),
-        median_dj: median(dj.clone()),
+        median_dj: median(dj_med),
         max_dt: max(&dt),
         median_dt: median(dt.clone()),
         status_differ: differ as f64 / reference.len().max(1) as f64,

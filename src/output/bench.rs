@@ -110,7 +110,7 @@ fn markdown(w: &mut dyn Write, r: &BenchReport, adapter: Option<&str>) -> std::i
         sci(r.reference_dj)
     )?;
     writeln!(w, "Adaptive settings use atol = rtol / 100 and steady_tol = rtol / 5. Kind `model`: the laminar law at the default setting, so its error is the model change. Rows with `p_t` run on the laminar law and include that change (about 2e-7 at 0.1 Pa).\n")?;
-    writeln!(w, "| kind | method / precision / backend | setting | wall (s) | s per case | steps per case | max \\|dJ\\| | median \\|dJ\\| | max \\|dt\\| (s) | statuses differ | failed |")?;
+    writeln!(w, "| kind | method / precision / backend | setting | wall (s) | s per case | steps per case | max \\|dJ\\| | median \\|dJ\\| (J != 0) | max \\|dt\\| (s) | statuses differ | failed |")?;
     writeln!(w, "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")?;
     for row in &r.rows {
         let e = &row.err;

@@ -86,20 +86,28 @@ pub fn write_matrix(path: &Path, rows: (&str, &[f64]), cols: (&str, &[f64]), m: 
 }
 
 /// One 2-D view of a sweep: row axis, column axis and the flat case index of every cell.
-struct View {
-    rows: usize,
-    cols: usize,
-    cases: Vec<usize>,
-    suffix: String,
-    note: String,
+#[derive(Debug, Clone)]
+pub struct View {
+    /// Row axis.
+    pub rows: usize,
+    /// Column axis.
+    pub cols: usize,
+    /// Flat case of every cell, row-major.
+    pub cases: Vec<usize>,
+    /// File name suffix (`-<rows>-<columns>` for a slice).
+    pub suffix: String,
+    /// The other axes' values.
+    pub note: String,
 }
 
-fn views(scene: &Scene, outcomes: &[Outcome]) -> Vec<View> {
+/// The views of a scene: the whole sweep when it has two axes, and every `output.slices`
+/// (other axes at `at`, or at the best case's values).
+pub fn views(scene: &Scene, best_idx: Option<usize>) -> Vec<View> {
     let mut v = vec![];
     if scene.axes.len() == 2 {
-        v.push(View { rows: 0, cols: 1, cases: (0..outcomes.len()).collect(), suffix: String::new(), note: String::new() });
+        v.push(View { rows: 0, cols: 1, cases: (0..scene.case_count()).collect(), suffix: String::new(), note: String::new() });
     }
-    let best = best_case(outcomes).map(|i| scene.indices(i));
+    let best = best_idx.map(|i| scene.indices(i));
     for sl in &scene.output.slices {
         let r = scene.axes.iter().position(|a| a.name == sl.rows).unwrap();
         let c = scene.axes.iter().position(|a| a.name == sl.columns).unwrap();
@@ -115,19 +123,21 @@ fn views(scene: &Scene, outcomes: &[Outcome]) -> Vec<View> {
 pub fn write_all(dir: &Path, scene: &Scene, outcomes: &[Outcome]) -> Result<Vec<String>, Error> {
     let mut files = vec![];
     let best_idx = best_case(outcomes);
-    for view in views(scene, outcomes) {
-        files.extend(write_view(dir, scene, outcomes, &view, best_idx)?);
+    let lookup = |cases: &[usize], name: &str| cases.iter().map(|&c| metric(&outcomes[c], name)).collect::<Vec<f64>>();
+    for view in views(scene, best_idx) {
+        files.extend(write_view(dir, scene, &lookup, &view, best_idx)?);
     }
     Ok(files)
 }
 
-fn write_view(dir: &Path, scene: &Scene, outcomes: &[Outcome], view: &View, best_idx: Option<usize>) -> Result<Vec<String>, Error> {
+/// Write one view's heatmaps; `values(cases, metric)` gives the metric of those cases (NaN
+/// where failed).
+pub fn write_view(dir: &Path, scene: &Scene, values: &dyn Fn(&[usize], &str) -> Vec<f64>, view: &View, best_idx: Option<usize>) -> Result<Vec<String>, Error> {
     let (ya, xa) = (&scene.axes[view.rows], &scene.axes[view.cols]);
     let best = best_idx.and_then(|b| view.cases.iter().position(|&c| c == b)).map(|k| (k / xa.values.len(), k % xa.values.len()));
     let mut files = vec![];
-    let sub: Vec<Outcome> = view.cases.iter().map(|&c| outcomes[c].clone()).collect();
     for name in &scene.output.heatmaps {
-        let m = matrix(&sub, name);
+        let m = values(&view.cases, name);
         let csv_name = format!("heatmap-{name}{}.csv", view.suffix);
         write_matrix(&dir.join(&csv_name), (&ya.name, &ya.values), (&xa.name, &xa.values), &m)?;
         files.push(csv_name);

@@ -63,19 +63,20 @@ pub fn case_json(scene: &Scene, idx: usize, o: &Outcome) -> Value {
     Value::Object(m)
 }
 
-/// Build summary.json.
+/// Build summary.json from outcomes (a run held in memory).
 pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
+    summary_from(scene, &crate::stream::Aggregate::of(scene, 0, outcomes, None, info.elapsed_s), info)
+}
+
+/// Build summary.json from a sweep's aggregate (streamed runs and merges).
+pub fn summary_from(scene: &Scene, agg: &crate::stream::Aggregate, info: &RunInfo) -> Value {
     let mut counts = Map::new();
-    for s in Status::ALL {
-        let c = outcomes.iter().filter(|o| o.status == s).count();
-        if c > 0 {
-            counts.insert(s.as_str().into(), json!(c));
+    for (k, s) in Status::ALL.iter().enumerate() {
+        if agg.status_counts[k] > 0 {
+            counts.insert(s.as_str().into(), json!(agg.status_counts[k]));
         }
     }
-    let mut work = crate::method::Stats::default();
-    for o in outcomes {
-        work.add(&o.stats);
-    }
+    let work = crate::method::Stats { steps: agg.work[0], rejected: agg.work[1], rhs_evals: agg.work[2], jac_evals: agg.work[3] };
     let b = &scene.base;
     let two_d = scene.axes.len() == 2;
     let axes: Vec<Value> = scene
@@ -97,13 +98,13 @@ pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
         "tool": "softsweep",
         "version": env!("CARGO_PKG_VERSION"),
         "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash, "description": scene.description },
-        "cases": outcomes.len(),
+        "cases": agg.cases,
         "backend": info.backend,
         "precision": info.precision,
         "device": info.device,
         "threads": info.threads,
         "elapsed_s": info.elapsed_s,
-        "cases_per_s": if info.elapsed_s > 0.0 { outcomes.len() as f64 / info.elapsed_s } else { 0.0 },
+        "cases_per_s": if info.elapsed_s > 0.0 { agg.cases as f64 / info.elapsed_s } else { 0.0 },
         "order": "row-major: the first axis varies slowest, the last fastest",
         "axes": axes,
         "solver": {
@@ -111,9 +112,9 @@ pub fn summary(scene: &Scene, outcomes: &[Outcome], info: &RunInfo) -> Value {
             "steady_tol": b.steady_tol, "min_cycles": b.min_cycles, "max_cycles": b.max_cycles, "max_steps": b.max_steps,
         },
         "status_counts": counts,
-        "nonmonotone_cases": outcomes.iter().filter(|o| o.nonmonotone).count(),
+        "nonmonotone_cases": agg.nonmonotone,
         "work": work,
-        "best": best_case(outcomes).map(|i| case_json(scene, i, &outcomes[i])).unwrap_or(Value::Null),
+        "best": agg.best_json.clone().unwrap_or(Value::Null),
         "resolved_scene": scene.base,
         "files": info.files,
     })

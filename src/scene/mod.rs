@@ -18,7 +18,8 @@ use schema::*;
 use sha2::{Digest, Sha256};
 
 /// SHA-256 of a scene's text, in hex.
-pub(crate) fn sha256_hex(text: &str) -> String {
+/// SHA-256 of a text, as lowercase hex.
+pub fn sha256_hex(text: &str) -> String {
     let mut h = Sha256::new();
     h.update(text.as_bytes());
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
@@ -476,26 +477,16 @@ pub struct Scene {
     pub axes: Vec<Axis>,
     /// Output options.
     pub output: OutputSpec,
+    /// Run options (chunks, failure policy).
+    pub run: RunSpec,
     /// Description.
     pub description: String,
+    /// The scene text as read (kept so that `softsweep merge` can rebuild the scene of a part).
+    pub text: String,
 }
 
-/// Bytes kept in memory per case of a sweep (results are held until written).
-pub fn bytes_per_case(n: usize) -> u64 {
-    (std::mem::size_of::<crate::sim::Outcome>() + 2 * 8 * n + 64) as u64
-}
-
-fn mem_available() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("MemAvailable:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<u64>().ok()))
-        })
-        .map(|kb| kb * 1024)
-        .unwrap_or(8 << 30)
-}
+/// Largest sweep (cases) a scene may declare: flat indices and row counts stay exact.
+pub const MAX_SWEEP_CASES: u64 = 1 << 40;
 
 pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
@@ -644,18 +635,15 @@ impl Scene {
                 let len = axis_len(a).map_err(|(k, m)| inv(&format!("{p}.{k}"), m))?;
                 cases = cases.checked_mul(len).ok_or_else(|| inv("sweep.axes", "the number of cases overflows 64 bits".into()))?;
             }
-            let fit = mem_available() / 2 / bytes_per_case(n);
-            let limit = sw.max_cases.unwrap_or(fit).min(fit);
+            // Streamed runs hold one chunk in memory (crate::stream), so the case count is
+            // bounded by time and disk, not memory: refuse only beyond sweep.max_cases or 2^40.
+            let limit = sw.max_cases.unwrap_or(MAX_SWEEP_CASES).min(MAX_SWEEP_CASES);
             if cases > limit {
                 return Err(inv(
                     "sweep.axes",
                     format!(
                         "the sweep has {cases} cases, more than the {limit} {}; use fewer values or split it",
-                        if sw.max_cases.is_some_and(|m| m < fit) {
-                            "allowed by sweep.max_cases".to_string()
-                        } else {
-                            format!("that fit in memory here ({} bytes per case, half of the available memory)", bytes_per_case(n))
-                        }
+                        if sw.max_cases.is_some_and(|m| m < MAX_SWEEP_CASES) { "allowed by sweep.max_cases" } else { "a sweep may index" }
                     ),
                 ));
             }
@@ -683,6 +671,9 @@ impl Scene {
             }
         }
         let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+        if sf.run.chunk == Some(0) {
+            return Err(inv("run.chunk", "expected at least 1 case per chunk".into()));
+        }
         check_slices(&sf.output.slices, &names).map_err(|(k, m)| inv(&k, m))?;
         let hash = sha256_hex(text);
         Ok(Scene {
@@ -692,7 +683,9 @@ impl Scene {
             base,
             axes,
             output: sf.output.clone(),
+            run: sf.run.clone(),
             description: sf.description.clone().unwrap_or_default(),
+            text: text.to_string(),
         })
     }
 
@@ -772,7 +765,7 @@ impl Scene {
 /// Accuracy presets (`--accuracy`): RODAS4 at three tolerances chosen from the
 /// work-precision study of the default scene (`softsweep bench`, docs/PERFORMANCE.md, which
 /// records the measured error and speed of each). atol = rtol / 100, steady_tol = rtol / 5.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Accuracy {
     /// Screening: rtol 2e-7. RODAS4 on this model has an accuracy cliff between rtol 3e-7

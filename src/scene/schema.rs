@@ -37,6 +37,9 @@ pub struct SceneFile {
     /// Outputs.
     #[serde(default)]
     pub output: OutputSpec,
+    /// How the sweep runs (chunks, failure policy).
+    #[serde(default)]
+    pub run: RunSpec,
 }
 
 /// Fluid properties.
@@ -233,6 +236,17 @@ pub struct AxisSpec {
     /// Logarithmic spacing (with count).
     #[serde(default)]
     pub log: bool,
+}
+
+/// How a sweep runs.
+#[derive(Debug, Clone, Deserialize, Serialize, Default, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Cases whose integration failed: "abort", "record" (default: status and NaN) or "retry"
+    /// (again on the CPU in f64).
+    pub on_failure: Option<crate::stream::FailurePolicy>,
+    /// Cases per chunk of a streamed run (default 65,536).
+    pub chunk: Option<usize>,
 }
 
 /// Output options.
