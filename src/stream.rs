@@ -312,13 +312,10 @@ pub fn run_chunks(
     std::fs::create_dir_all(&cdir).map_err(|e| io_err(&cdir, e))?;
     // Existing files: leftovers of a killed write are removed; chunks of another identity are
     // refused with --resume and removed without it (a fresh run).
+    remove_temporaries(&cdir)?;
     for e in std::fs::read_dir(&cdir).map_err(|e| io_err(&cdir, e))? {
         let p = e.map_err(|e| io_err(&cdir, e))?.path();
         let name = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        if name.starts_with('.') && name.contains(".tmp-") {
-            let _ = std::fs::remove_file(&p);
-            continue;
-        }
         if !name.starts_with("c-") {
             continue;
         }
@@ -446,6 +443,7 @@ fn parse_status(s: &str) -> Option<Status> {
 /// evaluation time). Returns the summary.
 pub fn finalize(scene: &Scene, chunks: &[PathBuf], out: &Path, mut info: summary::RunInfo, extra: &[(&str, serde_json::Value)]) -> Result<serde_json::Value, Error> {
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    remove_temporaries(out)?;
     let mut agg = Aggregate::default();
     let header = results::header(scene);
     let col = |name: &str| header.iter().position(|h| h == name);
@@ -529,6 +527,19 @@ pub fn finalize(scene: &Scene, chunks: &[PathBuf], out: &Path, mut info: summary
         writeln!(w)
     })?;
     Ok(sum)
+}
+
+/// Remove the temporary files that a killed writer left in `dir` (`.<name>.tmp-<pid>`, see
+/// output::atomic): a run killed while finishing leaves one.
+fn remove_temporaries(dir: &Path) -> Result<(), Error> {
+    for e in std::fs::read_dir(dir).map_err(|e| io_err(dir, e))? {
+        let p = e.map_err(|e| io_err(dir, e))?.path();
+        let name = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        if name.starts_with('.') && name.contains(".tmp-") && p.is_file() {
+            std::fs::remove_file(&p).map_err(|e| io_err(&p, e))?;
+        }
+    }
+    Ok(())
 }
 
 /// Field `i` of one CSV line (quoted fields handled).

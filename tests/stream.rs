@@ -76,9 +76,9 @@ fn a_run_killed_at_random_points_and_resumed_gives_the_uninterrupted_output() {
     let o = out.to_str().unwrap();
     let mut rng = common::Rng(8);
     let mut partial = 0;
-    for _ in 0..6 {
+    for _ in 0..10 {
         let mut child = Command::new(common::bin()).args(["run", s, "--chunk", "8", "--resume", "--keep-chunks", "--out", o, "-q"]).spawn().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis((rng.range(0.05, 0.6) * full_ms) as u64));
+        std::thread::sleep(std::time::Duration::from_millis((rng.range(0.03, 0.4) * full_ms) as u64));
         let _ = child.kill();
         let _ = child.wait();
         let n = std::fs::read_dir(out.join("chunks")).map(|d| d.filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("c-")).count()).unwrap_or(0);
@@ -158,6 +158,10 @@ fn resume_refuses_chunks_of_another_run() {
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--out", o, "-q"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before);
+    // Temporary files of a writer killed while finishing are removed.
+    std::fs::write(out.join(".heatmap-j_vol.png.tmp-999999"), b"partial").unwrap();
+    assert_eq!(run(&["run", s, "--chunk", "50", "--resume", "--keep-chunks", "--out", o, "-q"]).0, 0);
+    assert!(!out.join(".heatmap-j_vol.png.tmp-999999").exists());
     // A damaged chunk is evaluated again, not trusted.
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--keep-chunks", "--out", o, "-q"]);
     assert_eq!(code, 0, "{err}");
