@@ -73,6 +73,17 @@ pub enum Error {
     /// `softsweep merge`: the parts do not form one complete run.
     #[error("merge: {0}")]
     Merge(String),
+    /// A data file of `softsweep fit` is malformed (missing columns, non-numeric cells, too
+    /// few points, constant data).
+    #[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Data {
+        /// File.
+        file: String,
+        /// 1-based line, where one is to blame.
+        line: Option<usize>,
+        /// What was expected.
+        message: String,
+    },
     /// A case failed under `on_failure = "abort"`.
     #[error("case {case} failed ({status}): {message}; stopped (on_failure = abort; finished chunks are kept for --resume)")]
     CaseFailed {

@@ -14,6 +14,7 @@ pub mod app;
 pub mod backend;
 pub mod bench;
 pub mod error;
+pub mod fit;
 pub mod output;
 pub mod scene;
 pub mod stream;
