@@ -436,6 +436,98 @@ pub fn cpu_name() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
+/// Options of `softsweep robust`.
+#[derive(Debug, Clone)]
+pub struct RobustRunOptions {
+    /// Flat case of the scene's sweep (default: the scene's base values).
+    pub case: Option<usize>,
+    /// `key=value` overrides.
+    pub sets: Vec<String>,
+    /// Accuracy preset.
+    pub accuracy: Option<crate::scene::Accuracy>,
+    /// The study.
+    pub study: crate::robust::RobustOptions,
+    /// Backend.
+    pub backend: BackendChoice,
+    /// Precision.
+    pub precision: Precision,
+    /// Output folder (default out/<scene name>/robust/).
+    pub out: Option<PathBuf>,
+}
+
+/// `softsweep robust`: the distribution of J_vol under valve-coefficient errors, and its
+/// local sensitivity; writes robust.csv (one row per draw) and robust.json.
+pub fn robust(scene_path: Option<&Path>, opt: &RobustRunOptions) -> Result<(PathBuf, crate::robust::Robust, serde_json::Value), Error> {
+    let mut scene = load_scene(scene_path)?;
+    let params = match opt.case {
+        Some(c) if c >= scene.case_count() => return Err(Error::Override { arg: format!("--case {c}"), message: format!("the scene has {} cases", scene.case_count()) }),
+        Some(c) => scene.params(c),
+        None => scene.base.clone(),
+    };
+    scene.base = params;
+    scene.axes.clear();
+    prepare(&mut scene, opt.accuracy, None, &opt.sets, false)?;
+    let params = scene.base.clone();
+    params.validate().map_err(|(key, message)| Error::Scene(crate::error::SceneError::Invalid { file: scene.source.clone(), key, message }))?;
+    let case = params.resolve();
+    let gpu = match opt.backend {
+        BackendChoice::Cpu => None,
+        _ => match crate::backend::gpu::GpuContext::new() {
+            Ok(g) => Some(g),
+            Err(e) if opt.backend == BackendChoice::Gpu => return Err(Error::Unsupported(format!("--backend gpu: {e}"))),
+            Err(_) => None,
+        },
+    };
+    let r = crate::robust::study(&case, &opt.study, opt.precision, gpu.as_ref())?;
+    let dir = opt.out.clone().unwrap_or_else(|| out_dir(&scene, None).join("robust"));
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let n = case.robot.n();
+    write_atomic(&dir.join("robust.csv"), |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        let mut h = vec!["draw".to_string()];
+        h.extend((1..=n).map(|i| format!("dk{i}")));
+        h.extend((1..=n).map(|i| format!("k{i}")));
+        h.extend(["j_vol", "v_fwd", "v_rev", "status", "message"].map(String::from));
+        cw.write_record(&h)?;
+        for (d, (rel, o)) in r.draws.iter().enumerate() {
+            let mut row = vec![d.to_string()];
+            row.extend(rel.iter().map(|v| fmt_f64(*v)));
+            row.extend((0..n).map(|i| fmt_f64(case.robot.k[i] * (1.0 + rel[i]))));
+            row.extend([o.j_vol, o.v_fwd, o.v_rev].map(fmt_f64));
+            row.push(o.status.as_str().into());
+            row.push(o.message.clone());
+            cw.write_record(&row)?;
+        }
+        cw.flush()
+    })?;
+    let js = serde_json::json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash },
+        "case": opt.case,
+        "k": case.robot.k,
+        "tolerance": opt.study.tolerance,
+        "distribution": opt.study.distribution,
+        "draws": opt.study.draws,
+        "seed": opt.study.seed,
+        "valves_perturbed": if opt.study.valves.is_empty() { (1..=n).collect::<Vec<_>>() } else { opt.study.valves.iter().map(|v| v + 1).collect() },
+        "backend": if gpu.is_some() { "gpu" } else { "cpu" },
+        "precision": opt.precision.as_str(),
+        "nominal_j_vol": r.nominal,
+        "nominal_status": r.nominal_status.as_str(),
+        "j_vol": r.j_vol,
+        "status_counts": r.status_counts,
+        "sensitivity_dj_dlnk": r.sensitivity,
+        "sensitivity_method": "central differences at K_i (1 +- 1 %)",
+        "files": ["robust.csv", "robust.json"],
+    });
+    write_atomic(&dir.join("robust.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &js).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(w, b"\n")
+    })?;
+    Ok((dir, r, js))
+}
+
 /// Options of `softsweep simulate`.
 #[derive(Debug, Clone)]
 pub struct SimulateOptions {

@@ -13,18 +13,25 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// Where and in which precision cases are evaluated.
+#[derive(clap::Args)]
+struct Engine {
+    /// Backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: BackendChoice,
+    /// Precision.
+    #[arg(long, value_enum, default_value = "f64")]
+    precision: Precision,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Evaluate every case of a scene; write results.csv and summary.json.
     Run {
         /// Scene file (default: the embedded sweeps/paper-valves.toml).
         scene: Option<PathBuf>,
-        /// Backend.
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: BackendChoice,
-        /// Precision.
-        #[arg(long, value_enum, default_value = "f64")]
-        precision: Precision,
+        #[command(flatten)]
+        engine: Engine,
         /// Output folder (default: out/<scene name>/).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -144,6 +151,41 @@ enum Cmd {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Robustness of one design: J_vol over seeded valve-coefficient errors (the seed tunes
+    /// its valves to 2 %) and its sensitivity dJ/dlnK; writes robust.csv and robust.json.
+    Robust {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml; its base is Table IV's design).
+        scene: Option<PathBuf>,
+        /// Flat case of the scene's sweep (default: the scene's base values).
+        #[arg(long)]
+        case: Option<usize>,
+        /// Override a scalar: key=value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Relative K error: half-width of the uniform band or the normal's standard deviation (2% or 0.02).
+        #[arg(long, default_value = "2%", value_parser = softsweep::robust::parse_tolerance)]
+        tolerance: f64,
+        /// Draws.
+        #[arg(long, default_value_t = 256)]
+        draws: usize,
+        /// Distribution of the relative errors.
+        #[arg(long, value_enum, default_value = "uniform")]
+        distribution: softsweep::robust::Distribution,
+        /// Seed of the draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Valves perturbed, 1-based (default: all), e.g. --valves 2,3.
+        #[arg(long, value_delimiter = ',')]
+        valves: Vec<usize>,
+        /// Accuracy preset.
+        #[arg(long, value_enum)]
+        accuracy: Option<softsweep::scene::Accuracy>,
+        #[command(flatten)]
+        engine: Engine,
+        /// Output folder (default: out/<scene name>/robust/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Fit bench data: an actuator's pressure-volume curve (eq. 3, order by eq. 5-6) or a
     /// valve's coefficient K (eq. 7-8).
     Fit {
@@ -223,7 +265,7 @@ fn main() {
                 println!("status: {}", s["status_counts"]);
                 println!("best: {}", s["best"]);
             }
-            Cmd::Run { scene, backend, precision, out, sets, method, accuracy, error_estimate, chunk, resume, shard, on_failure, keep_chunks, quiet } => {
+            Cmd::Run { scene, engine: Engine { backend, precision }, out, sets, method, accuracy, error_estimate, chunk, resume, shard, on_failure, keep_chunks, quiet } => {
                 let sharded = shard.is_some();
                 let rep = app::run(
                     scene.as_deref(),
@@ -309,6 +351,20 @@ fn main() {
                     );
                     println!("[[valves]]\nk = {:.6e}", f.k);
                 }
+            }
+            Cmd::Robust { scene, case, sets, tolerance, draws, distribution, seed, valves, accuracy, engine: Engine { backend, precision }, out } => {
+                if let Some(v) = valves.iter().find(|v| **v == 0) {
+                    return Err(softsweep::error::Error::Override { arg: format!("--valves {v}"), message: "valves are numbered from 1".into() });
+                }
+                let study = softsweep::robust::RobustOptions { tolerance, draws, distribution, seed, valves: valves.iter().map(|v| v - 1).collect() };
+                let (dir, r, _) = app::robust(scene.as_deref(), &app::RobustRunOptions { case, sets, accuracy, study, backend, precision, out })?;
+                let s = &r.j_vol;
+                println!(
+                    "softsweep robust: nominal J_vol {:.6} ({}); over {} draws of {:.2} % K error: mean {:.6}, std {:.2e}, p5 {:.6}, p50 {:.6}, p95 {:.6}, range [{:.6}, {:.6}] -> {}",
+                    r.nominal, r.nominal_status.as_str(), s.n, 100.0 * tolerance, s.mean, s.std, s.p5, s.p50, s.p95, s.min, s.max, dir.display()
+                );
+                println!("status: {:?}", r.status_counts);
+                println!("dJ/dlnK: {}", r.sensitivity.iter().enumerate().map(|(i, v)| format!("K{} {v:.4e}", i + 1)).collect::<Vec<_>>().join(", "));
             }
             Cmd::Devices { json } => {
                 let a = softsweep::backend::gpu::list_adapters();

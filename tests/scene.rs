@@ -53,9 +53,40 @@ fn malformed_toml_names_line_and_column() {
 
 #[test]
 fn unknown_key_is_an_error_with_its_line() {
-    let t = GOOD.replace("period = 2.0", "period = 2.0\nfrequency = 0.5");
-    let line = t.lines().position(|l| l.starts_with("frequency")).unwrap() + 1;
-    expect_parse(&t, line, "unknown field `frequency`");
+    let t = GOOD.replace("period = 2.0", "period = 2.0\nfrequencyy = 0.5");
+    let line = t.lines().position(|l| l.starts_with("frequencyy")).unwrap() + 1;
+    expect_parse(&t, line, "unknown field `frequencyy`");
+}
+
+#[test]
+fn input_frequency_is_the_reciprocal_period_in_the_file_on_an_axis_and_in_set() {
+    // In the file: frequency instead of period.
+    let s = parse(&GOOD.replace("period = 2.0", "frequency = 0.25")).unwrap();
+    assert_eq!(s.base.period, 4.0);
+    expect_invalid(&GOOD.replace("period = 2.0", "period = 2.0\nfrequency = 0.5"), "input", "not both");
+    expect_invalid(&GOOD.replace("period = 2.0", ""), "input", "missing `period`");
+    expect_invalid(&GOOD.replace("period = 2.0", "frequency = 0"), "input.frequency", "positive");
+    expect_invalid(&GOOD.replace("period = 2.0", "frequency = -2"), "input.frequency", "positive");
+    // On an axis: one case per frequency, in Hz.
+    let axis = "[[sweep.axes]]\nkey = \"input.frequency\"\nvalues = [0.5, 1.0, 4.0]\n";
+    let t = format!("{}\n{axis}", *GOOD);
+    let s = parse(&t).unwrap();
+    assert_eq!(s.case_count(), 18);
+    let periods: Vec<f64> = (0..18).map(|i| s.params(i).period).collect();
+    for p in [2.0, 1.0, 0.25] {
+        assert_eq!(periods.iter().filter(|&&x| x == p).count(), 6, "{periods:?}");
+    }
+    assert_eq!(s.unit_of(&s.axes.last().unwrap().key), "Hz");
+    // A frequency axis and a period axis set the same quantity.
+    let t = format!("{}\n{axis}[[sweep.axes]]\nkey = \"input.period\"\nvalues = [1.0]\n", *GOOD);
+    assert!(parse(&t).is_err());
+    // --set input.frequency pins the frequency axis; zero is refused naming the period.
+    let mut s = parse(&format!("{}\n{axis}", *GOOD)).unwrap();
+    s.apply_overrides(&["input.frequency=8".into()]).unwrap();
+    assert_eq!(s.case_count(), 6);
+    assert_eq!(s.base.period, 0.125);
+    let e = s.apply_overrides(&["input.frequency=0".into()]).unwrap_err().to_string();
+    assert!(e.contains("input.period"), "{e}");
 }
 
 #[test]

@@ -38,6 +38,9 @@ pub enum Key {
     Amplitude,
     /// input.period
     Period,
+    /// input.frequency in Hz (sets the period to 1 / f; the seed names input frequency as
+    /// future work).
+    Frequency,
     /// input.duty
     Duty,
     /// input.rise
@@ -120,6 +123,7 @@ pub fn parse_key(key: &str, n: usize, orders: &[usize]) -> Result<Key, String> {
         ("input", None, "low") => Key::Low,
         ("input", None, "amplitude") => Key::Amplitude,
         ("input", None, "period") => Key::Period,
+        ("input", None, "frequency") => Key::Frequency,
         ("input", None, "duty") => Key::Duty,
         ("input", None, "rise") => Key::Rise,
         ("events", None, "contact") => Key::Contact,
@@ -146,6 +150,7 @@ impl Key {
         match (*self, *other) {
             (ValveK(a) | ValveArea(a), ValveK(b) | ValveArea(b)) => a == b,
             (Vref(a) | Radius(a) | Length(a), Vref(b) | Radius(b) | Length(b)) => a == b,
+            (Period | Frequency, Period | Frequency) => true,
             (a, b) => a == b,
         }
     }
@@ -167,6 +172,7 @@ impl Key {
             Key::Low => "input.low".into(),
             Key::Amplitude => "input.amplitude".into(),
             Key::Period => "input.period".into(),
+            Key::Frequency => "input.frequency".into(),
             Key::Duty => "input.duty".into(),
             Key::Rise => "input.rise".into(),
             Key::Contact => "events.contact".into(),

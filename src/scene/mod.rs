@@ -247,6 +247,8 @@ impl Params {
             Key::Low => self.low = v,
             Key::Amplitude => self.amplitude = v,
             Key::Period => self.period = v,
+            // f <= 0 gives a period that validation refuses (input.period must be > 0).
+            Key::Frequency => self.period = if v > 0.0 { 1.0 / v } else { f64::NAN },
             Key::Duty => self.duty = v,
             Key::Rise => self.rise = v,
             Key::Contact => self.contact = v,
@@ -584,6 +586,13 @@ impl Scene {
             role("events.extender", sf.events.extender, 2.min(n))?,
             role("events.rear", sf.events.rear, n)?,
         ];
+        let period = match (sf.input.period, sf.input.frequency) {
+            (Some(p), None) => p,
+            (None, Some(f)) if f > 0.0 => 1.0 / f,
+            (None, Some(f)) => return Err(inv("input.frequency", format!("expected a positive frequency in Hz, got {f}"))),
+            (Some(_), Some(_)) => return Err(inv("input", "give either `period` (s) or `frequency` (Hz), not both".into())),
+            (None, None) => return Err(inv("input", "missing `period` (s) or `frequency` (Hz)".into())),
+        };
         let s = &sf.solver;
         let rtol = s.rtol.unwrap_or(DEFAULT_RTOL);
         let base = Params {
@@ -598,7 +607,7 @@ impl Scene {
             input_unit,
             low: sf.input.low.unwrap_or(0.0),
             amplitude: sf.input.amplitude,
-            period: sf.input.period,
+            period,
             duty: sf.input.duty.unwrap_or(0.5),
             rise: sf.input.rise.unwrap_or(0.0),
             contact: sf.events.contact,
@@ -703,6 +712,7 @@ impl Scene {
             Key::Laminar => b.laminar_unit.0.clone(),
             Key::Low | Key::Amplitude => b.input_unit.0.clone(),
             Key::Period | Key::Rise | Key::Dt => "s".into(),
+            Key::Frequency => "Hz".into(),
             Key::Contact | Key::Anchor => "V".into(),
             Key::Cycles | Key::MaxCycles => "cycles".into(),
         }

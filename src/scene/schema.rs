@@ -121,8 +121,12 @@ pub struct InputSpec {
     pub low: Option<f64>,
     /// High level minus low level.
     pub amplitude: f64,
-    /// Period in s.
-    pub period: f64,
+    /// Period in s (give this or `frequency`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period: Option<f64>,
+    /// Frequency in Hz, the alternative to `period` (period = 1 / frequency).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency: Option<f64>,
     /// Fraction of the period from the start of the rise to the start of the fall (default 0.5).
     pub duty: Option<f64>,
     /// Rise and fall time of the trapezoid in s.

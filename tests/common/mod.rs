@@ -109,11 +109,10 @@ pub fn gpu_context() -> Option<softsweep::backend::gpu::GpuContext> {
 pub struct Rng(pub u64);
 impl Rng {
     pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e3779b97f4a7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        let mut g = softsweep::robust::SplitMix(self.0);
+        let x = g.next_f64();
+        self.0 = g.0;
+        x
     }
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
