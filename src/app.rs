@@ -470,14 +470,7 @@ pub fn robust(scene_path: Option<&Path>, opt: &RobustRunOptions) -> Result<(Path
     let params = scene.base.clone();
     params.validate().map_err(|(key, message)| Error::Scene(crate::error::SceneError::Invalid { file: scene.source.clone(), key, message }))?;
     let case = params.resolve();
-    let gpu = match opt.backend {
-        BackendChoice::Cpu => None,
-        _ => match crate::backend::gpu::GpuContext::new() {
-            Ok(g) => Some(g),
-            Err(e) if opt.backend == BackendChoice::Gpu => return Err(Error::Unsupported(format!("--backend gpu: {e}"))),
-            Err(_) => None,
-        },
-    };
+    let gpu = gpu_for(opt.backend)?;
     let r = crate::robust::study(&case, &opt.study, opt.precision, gpu.as_ref())?;
     let dir = opt.out.clone().unwrap_or_else(|| out_dir(&scene, None).join("robust"));
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
@@ -487,13 +480,22 @@ pub fn robust(scene_path: Option<&Path>, opt: &RobustRunOptions) -> Result<(Path
         let mut h = vec!["draw".to_string()];
         h.extend((1..=n).map(|i| format!("dk{i}")));
         h.extend((1..=n).map(|i| format!("k{i}")));
-        h.extend(["j_vol", "v_fwd", "v_rev", "status", "message"].map(String::from));
+        h.extend(["j_vol", "v_fwd", "v_rev"].map(String::from));
+        if case.events.locomotion.is_some() {
+            h.extend(["locomotion_mm", "locomotion_status"].map(String::from));
+        }
+        h.extend(["status", "message"].map(String::from));
         cw.write_record(&h)?;
         for (d, (rel, o)) in r.draws.iter().enumerate() {
             let mut row = vec![d.to_string()];
             row.extend(rel.iter().map(|v| fmt_f64(*v)));
             row.extend((0..n).map(|i| fmt_f64(case.robot.k[i] * (1.0 + rel[i]))));
             row.extend([o.j_vol, o.v_fwd, o.v_rev].map(fmt_f64));
+            if case.events.locomotion.is_some() {
+                let l = o.locomotion.unwrap_or(crate::model::locomotion::Locomotion::failed(crate::model::locomotion::LocoStatus::NoObjective));
+                row.push(fmt_f64(l.mm));
+                row.push(l.status.as_str().into());
+            }
             row.push(o.status.as_str().into());
             row.push(o.message.clone());
             cw.write_record(&row)?;
@@ -516,15 +518,167 @@ pub fn robust(scene_path: Option<&Path>, opt: &RobustRunOptions) -> Result<(Path
         "nominal_j_vol": r.nominal,
         "nominal_status": r.nominal_status.as_str(),
         "j_vol": r.j_vol,
+        "nominal_locomotion_mm": r.nominal_locomotion_mm,
+        "locomotion_mm": r.locomotion_mm,
         "status_counts": r.status_counts,
         "sensitivity_dj_dlnk": r.sensitivity,
         "sensitivity_method": "central differences at K_i (1 +- 1 %)",
         "files": ["robust.csv", "robust.json"],
     });
-    write_atomic(&dir.join("robust.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &js).map_err(std::io::Error::other)?;
-        std::io::Write::write_all(w, b"\n")
+    crate::output::atomic::write_json_atomic(&dir.join("robust.json"), &js)?;
+    Ok((dir, r, js))
+}
+
+fn gpu_for(backend: BackendChoice) -> Result<Option<crate::backend::gpu::GpuContext>, Error> {
+    match backend {
+        BackendChoice::Cpu => Ok(None),
+        _ => match crate::backend::gpu::GpuContext::new() {
+            Ok(g) => Ok(Some(g)),
+            Err(e) if backend == BackendChoice::Gpu => Err(Error::Unsupported(format!("--backend gpu: {e}"))),
+            Err(_) => Ok(None),
+        },
+    }
+}
+
+/// `softsweep robust --rank`: rank a sweep's designs by a quantile of J_vol under valve
+/// errors ([`crate::robust::rank`]); writes rank.csv (one row per drawn design, best robust
+/// score first) and rank.json.
+pub fn robust_rank(
+    scene_path: Option<&Path>,
+    opt: &RobustRunOptions,
+    rk: &crate::robust::RankOptions,
+) -> Result<(PathBuf, crate::robust::Ranking, serde_json::Value), Error> {
+    let mut scene = load_scene(scene_path)?;
+    if opt.case.is_some() {
+        return Err(Error::Override { arg: "--case".into(), message: "--rank ranks the whole sweep; leave --case out".into() });
+    }
+    prepare(&mut scene, opt.accuracy, None, &opt.sets, false)?;
+    let gpu = gpu_for(opt.backend)?;
+    let r = crate::robust::rank(&scene, &opt.study, rk, opt.precision, gpu.as_ref())?;
+    let dir = opt.out.clone().unwrap_or_else(|| out_dir(&scene, None).join("robust"));
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let n = scene.base.n();
+    let q = format!("p{}", fmt_f64(100.0 * rk.quantile));
+    let loco = scene.base.locomotion.is_some();
+    write_atomic(&dir.join("rank.csv"), |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        let mut h = vec!["rank".to_string(), "case".into()];
+        h.extend(scene.axes.iter().map(|a| a.name.clone()));
+        h.extend((1..=n).map(|i| format!("k{i}")));
+        h.extend(["nominal_j_vol", "nominal_rank", &format!("score_{q}"), "mean", "std", "p5", "p50", "p95", "failed_draws"].map(String::from));
+        if loco {
+            h.extend(["locomotion_p5_mm", "locomotion_p50_mm"].map(String::from));
+        }
+        h.push("status".into());
+        cw.write_record(&h)?;
+        for (j, d) in r.designs.iter().enumerate() {
+            let p = scene.params(d.case);
+            let mut row = vec![(j + 1).to_string(), d.case.to_string()];
+            row.extend(scene.values(d.case).into_iter().map(fmt_f64));
+            row.extend((0..n).map(|i| fmt_f64(p.k(i))));
+            row.push(fmt_f64(d.nominal));
+            row.push(d.nominal_rank.to_string());
+            row.push(d.score.map(fmt_f64).unwrap_or_default());
+            row.extend([d.j_vol.mean, d.j_vol.std, d.j_vol.p5, d.j_vol.p50, d.j_vol.p95].map(fmt_f64));
+            row.push(d.failed_draws.to_string());
+            if loco {
+                let l = d.locomotion_mm.as_ref();
+                row.push(fmt_f64(l.map_or(f64::NAN, |l| l.p5)));
+                row.push(fmt_f64(l.map_or(f64::NAN, |l| l.p50)));
+            }
+            // ok: a score; failed_draws: more than the quantile's share of draws failed.
+            row.push(if d.score.is_some() { "ok" } else { "failed_draws" }.into());
+            cw.write_record(&row)?;
+        }
+        cw.flush()
     })?;
+    let design = |d: &crate::robust::RankedDesign| {
+        let mut m = serde_json::Map::new();
+        m.insert("case".into(), serde_json::json!(d.case));
+        for (a, v) in scene.axes.iter().zip(scene.values(d.case)) {
+            m.insert(a.name.clone(), serde_json::json!(v));
+        }
+        m.insert("nominal_j_vol".into(), serde_json::json!(d.nominal));
+        m.insert("nominal_rank".into(), serde_json::json!(d.nominal_rank));
+        m.insert("score".into(), serde_json::json!(d.score));
+        m.insert("j_vol".into(), serde_json::json!(d.j_vol));
+        m.insert("locomotion_mm".into(), serde_json::json!(d.locomotion_mm));
+        serde_json::Value::Object(m)
+    };
+    let nominal_best = r.designs.iter().find(|d| d.nominal_rank == 1);
+    let js = serde_json::json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash },
+        "objective": format!("{q} of J_vol over the draws (a failed draw counts as -inf)"),
+        "tolerance": opt.study.tolerance,
+        "distribution": opt.study.distribution,
+        "draws": opt.study.draws,
+        "seed": opt.study.seed,
+        "common_random_numbers": true,
+        "backend": if gpu.is_some() { "gpu" } else { "cpu" },
+        "precision": opt.precision.as_str(),
+        "cases": scene.case_count(),
+        "cases_with_objective": r.with_objective,
+        "designs_drawn": r.designs.len(),
+        "complete": r.complete,
+        "undrawn_above_best": r.undrawn_above_best,
+        "evaluations": r.evaluations,
+        "robust_best": r.designs.first().map(design),
+        "nominal_best": nominal_best.map(design),
+        "files": ["rank.csv", "rank.json"],
+    });
+    crate::output::atomic::write_json_atomic(&dir.join("rank.json"), &js)?;
+    Ok((dir, r, js))
+}
+
+/// `softsweep refine`: the optimum of a sweep by a multi-level grid ([`crate::refine`]);
+/// writes refine.csv (every evaluated case as in results.csv, with its level) and refine.json.
+pub fn refine(
+    scene_path: Option<&Path>,
+    opt: &crate::refine::RefineOptions,
+    sets: &[String],
+    accuracy: Option<crate::scene::Accuracy>,
+    backend: BackendChoice,
+    precision: Precision,
+    out: Option<&Path>,
+) -> Result<(PathBuf, crate::refine::Refined, serde_json::Value), Error> {
+    let mut scene = load_scene(scene_path)?;
+    prepare(&mut scene, accuracy, None, sets, false)?;
+    let gpu = gpu_for(backend)?;
+    let r = crate::refine::refine(&scene, opt, precision, gpu.as_ref())?;
+    let dir = out.map(Path::to_path_buf).unwrap_or_else(|| out_dir(&scene, None).join("refine"));
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    write_atomic(&dir.join("refine.csv"), |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        let mut h = crate::output::results::header(&scene);
+        h.push("level".into());
+        cw.write_record(&h)?;
+        for (c, level, o) in &r.evaluated {
+            let mut row = crate::output::results::row(&scene, *c, o, None);
+            row.push(level.to_string());
+            cw.write_record(&row)?;
+        }
+        cw.flush()
+    })?;
+    let best = r.evaluated.iter().find(|(c, _, _)| *c == r.best_case).map(|(c, _, o)| crate::output::summary::case_json(&scene, *c, o));
+    let js = serde_json::json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "scene": { "name": scene.name, "source": scene.source, "sha256": scene.hash },
+        "metric": opt.metric,
+        "coarse": opt.coarse,
+        "keep": opt.keep,
+        "backend": if gpu.is_some() { "gpu" } else { "cpu" },
+        "precision": precision.as_str(),
+        "fine_cases": r.fine_cases,
+        "evaluations": r.evaluations,
+        "fraction_of_fine_grid": r.evaluations as f64 / r.fine_cases as f64,
+        "levels": r.levels,
+        "best": best,
+        "files": ["refine.csv", "refine.json"],
+    });
+    crate::output::atomic::write_json_atomic(&dir.join("refine.json"), &js)?;
     Ok((dir, r, js))
 }
 
@@ -795,10 +949,7 @@ pub fn run_free(mut scene: crate::scene::free::FreeScene, opt: &RunOptions) -> R
         "best_k": best.iter().map(|(i, b)| fo::case_json(&scene, *i, b)).collect::<Vec<_>>(),
         "files": files,
     });
-    write_atomic(&dir.join("summary.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
-        std::io::Write::write_all(w, b"\n")
-    })?;
+    crate::output::atomic::write_json_atomic(&dir.join("summary.json"), &sum)?;
     Ok(RunReport { dir, summary: sum })
 }
 

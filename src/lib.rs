@@ -9,6 +9,7 @@
 pub mod method;
 pub mod model;
 pub mod real;
+pub mod refine;
 pub mod robust;
 pub mod sim;
 pub mod app;

@@ -22,6 +22,11 @@ struct Engine {
     /// Precision.
     #[arg(long, value_enum, default_value = "f64")]
     precision: Precision,
+    /// Accuracy preset: RODAS4 at rtol 2e-7 (fast), 5e-8 (balanced, the default scene's
+    /// setting) or 1e-10 (precise); measured error and speed in docs/PERFORMANCE.md.
+    /// Applied before --method and --set.
+    #[arg(long, value_enum)]
+    accuracy: Option<softsweep::scene::Accuracy>,
 }
 
 #[derive(Subcommand)]
@@ -41,11 +46,6 @@ enum Cmd {
         /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
         #[arg(long)]
         method: Option<String>,
-        /// Accuracy preset: RODAS4 at rtol 2e-7 (fast), 5e-8 (balanced, the default scene's
-        /// setting) or 1e-10 (precise); measured error and speed in docs/PERFORMANCE.md.
-        /// Applied before --method and --set.
-        #[arg(long, value_enum)]
-        accuracy: Option<softsweep::scene::Accuracy>,
         /// Add j_vol_err and t_err to results.csv from a second evaluation of every case at a
         /// tighter setting (rtol/100 in f64; costs about 2.5-3.5x the run).
         #[arg(long)]
@@ -79,6 +79,29 @@ enum Cmd {
         #[arg(required = true)]
         parts: Vec<PathBuf>,
         /// Output folder (default: out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Find the optimum of a sweep without evaluating every case: a multi-level grid from a
+    /// coarse grid down to the scene's own (fine) grid; writes refine.csv and refine.json.
+    Refine {
+        /// Scene file (default: the embedded sweeps/paper-valves.toml).
+        scene: Option<PathBuf>,
+        /// About this many points per axis on the coarse grid.
+        #[arg(long, default_value_t = 9)]
+        coarse: usize,
+        /// Cases refined around at each level.
+        #[arg(long, default_value_t = 4)]
+        keep: usize,
+        /// Metric maximised (j_vol, v_fwd, v_rev, locomotion_mm, ...).
+        #[arg(long, default_value = "j_vol")]
+        metric: String,
+        /// Override a scalar: key=value (repeatable; pins a swept key).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[command(flatten)]
+        engine: Engine,
+        /// Output folder (default: out/<scene name>/refine/).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -177,9 +200,18 @@ enum Cmd {
         /// Valves perturbed, 1-based (default: all), e.g. --valves 2,3.
         #[arg(long, value_delimiter = ',')]
         valves: Vec<usize>,
-        /// Accuracy preset.
-        #[arg(long, value_enum)]
-        accuracy: Option<softsweep::scene::Accuracy>,
+        /// Rank the sweep's designs by a quantile of J_vol under the errors (rank.csv, rank.json).
+        #[arg(long)]
+        rank: bool,
+        /// With --rank: the best N designs by nominal J_vol are drawn first.
+        #[arg(long, default_value_t = 32)]
+        top: usize,
+        /// With --rank: the robust objective is this quantile of J_vol (0.05: p5).
+        #[arg(long, default_value_t = 0.05)]
+        quantile: f64,
+        /// With --rank: at most this many designs drawn.
+        #[arg(long, default_value_t = 4096)]
+        max_candidates: usize,
         #[command(flatten)]
         engine: Engine,
         /// Output folder (default: out/<scene name>/robust/).
@@ -265,7 +297,7 @@ fn main() {
                 println!("status: {}", s["status_counts"]);
                 println!("best: {}", s["best"]);
             }
-            Cmd::Run { scene, engine: Engine { backend, precision }, out, sets, method, accuracy, error_estimate, chunk, resume, shard, on_failure, keep_chunks, quiet } => {
+            Cmd::Run { scene, engine: Engine { backend, precision, accuracy }, out, sets, method, error_estimate, chunk, resume, shard, on_failure, keep_chunks, quiet } => {
                 let sharded = shard.is_some();
                 let rep = app::run(
                     scene.as_deref(),
@@ -287,6 +319,15 @@ fn main() {
                 );
                 println!("status: {}", s["status_counts"]);
                 println!("best: {}", s["best"]);
+            }
+            Cmd::Refine { scene, coarse, keep, metric, sets, engine: Engine { backend, precision, accuracy }, out } => {
+                let opt = softsweep::refine::RefineOptions { coarse, keep, metric: metric.clone() };
+                let (dir, r, js) = app::refine(scene.as_deref(), &opt, &sets, accuracy, backend, precision, out.as_deref())?;
+                println!(
+                    "softsweep refine: best {metric} {:.6} at case {} after {} evaluations ({:.1} % of the {}-case grid, {} levels) -> {}",
+                    r.best, r.best_case, r.evaluations, 100.0 * r.evaluations as f64 / r.fine_cases as f64, r.fine_cases, r.levels.len(), dir.display()
+                );
+                println!("best: {}", js["best"]);
             }
             Cmd::Simulate { scene, sets, case, out, samples, all_cycles, precision, method } => {
                 let (path, o) =
@@ -352,17 +393,39 @@ fn main() {
                     println!("[[valves]]\nk = {:.6e}", f.k);
                 }
             }
-            Cmd::Robust { scene, case, sets, tolerance, draws, distribution, seed, valves, accuracy, engine: Engine { backend, precision }, out } => {
+            Cmd::Robust { scene, case, sets, tolerance, draws, distribution, seed, valves, rank, top, quantile, max_candidates, engine: Engine { backend, precision, accuracy }, out } => {
                 if let Some(v) = valves.iter().find(|v| **v == 0) {
                     return Err(softsweep::error::Error::Override { arg: format!("--valves {v}"), message: "valves are numbered from 1".into() });
                 }
                 let study = softsweep::robust::RobustOptions { tolerance, draws, distribution, seed, valves: valves.iter().map(|v| v - 1).collect() };
-                let (dir, r, _) = app::robust(scene.as_deref(), &app::RobustRunOptions { case, sets, accuracy, study, backend, precision, out })?;
+                let ro = app::RobustRunOptions { case, sets, accuracy, study, backend, precision, out };
+                if rank {
+                    let rk = softsweep::robust::RankOptions { top, quantile, max_candidates };
+                    let (dir, r, js) = app::robust_rank(scene.as_deref(), &ro, &rk)?;
+                    let show = |k: &str| {
+                        let d = &js[k];
+                        format!("case {} (nominal J_vol {:.6}, rank {}; p{} {:.6})", d["case"], d["nominal_j_vol"].as_f64().unwrap_or(f64::NAN), d["nominal_rank"], 100.0 * quantile, d["score"].as_f64().unwrap_or(f64::NAN))
+                    };
+                    println!(
+                        "softsweep robust --rank: {} designs drawn {} times each ({} evaluations) -> {}",
+                        r.designs.len(), draws, r.evaluations, dir.display()
+                    );
+                    println!("robust best:  {}", show("robust_best"));
+                    println!("nominal best: {}", show("nominal_best"));
+                    if !r.complete {
+                        println!("note: {} designs with nominal J_vol above the best score were not drawn (--max-candidates)", r.undrawn_above_best);
+                    }
+                    return Ok(());
+                }
+                let (dir, r, _) = app::robust(scene.as_deref(), &ro)?;
                 let s = &r.j_vol;
                 println!(
                     "softsweep robust: nominal J_vol {:.6} ({}); over {} draws of {:.2} % K error: mean {:.6}, std {:.2e}, p5 {:.6}, p50 {:.6}, p95 {:.6}, range [{:.6}, {:.6}] -> {}",
                     r.nominal, r.nominal_status.as_str(), s.n, 100.0 * tolerance, s.mean, s.std, s.p5, s.p50, s.p95, s.min, s.max, dir.display()
                 );
+                if let (Some(l0), Some(l)) = (r.nominal_locomotion_mm, &r.locomotion_mm) {
+                    println!("locomotion: nominal {l0:.2} mm per cycle; mean {:.2}, p5 {:.2}, p50 {:.2}, p95 {:.2} mm", l.mean, l.p5, l.p50, l.p95);
+                }
                 println!("status: {:?}", r.status_counts);
                 println!("dJ/dlnK: {}", r.sensitivity.iter().enumerate().map(|(i, v)| format!("K{} {v:.4e}", i + 1)).collect::<Vec<_>>().join(", "));
             }

@@ -4,14 +4,16 @@
 //! `softsweep robust` draws valve-coefficient perturbations K_i (1 + d_i) with d_i uniform in
 //! [-tol, tol] or normal with standard deviation tol (seeded, reproducible), evaluates all
 //! draws in one batch on the chosen backend, and reports the distribution of J_vol (mean,
-//! standard deviation, p5, p50, p95, min, max, status counts) and the local sensitivity
-//! dJ/dln K_i by central differences at +-1 %.
+//! standard deviation, p5, p50, p95, min, max, status counts), of locomotion_mm when the
+//! scene has a `[locomotion]` section, and the local sensitivity dJ/dln K_i by central
+//! differences at +-1 %.
 //!
 //! The draws come from splitmix64 and Box-Muller, written here rather than taken from `rand`:
 //! `rand`'s seeded generators are not promised to give the same stream across its versions,
 //! and a robustness study must give the same draws for the same seed in every softsweep build.
 
 use crate::error::Error;
+use crate::model::locomotion::LocoStatus;
 use crate::scene::Case;
 use crate::sim::{Outcome, Precision, Status};
 
@@ -38,6 +40,19 @@ pub struct RobustOptions {
     pub seed: u64,
     /// Valves perturbed (0-based); empty: all.
     pub valves: Vec<usize>,
+}
+
+impl RobustOptions {
+    /// Check the options against a scene of `n` valves.
+    pub fn check(&self, n: usize) -> Result<(), Error> {
+        if let Some(v) = self.valves.iter().find(|v| **v >= n) {
+            return Err(Error::Override { arg: format!("--valves {}", v + 1), message: format!("the scene has {n} valves") });
+        }
+        if !(self.tolerance >= 0.0 && self.tolerance < 1.0) {
+            return Err(Error::Override { arg: format!("--tolerance {}", self.tolerance), message: "expected a fraction in [0, 1), e.g. 2% or 0.02".into() });
+        }
+        Ok(())
+    }
 }
 
 /// Seeded uniform numbers in [0, 1) (splitmix64).
@@ -106,6 +121,10 @@ pub struct Robust {
     pub nominal_status: Status,
     /// J_vol over the draws.
     pub j_vol: Stats,
+    /// Nominal locomotion per cycle in mm (when the scene asks for locomotion).
+    pub nominal_locomotion_mm: Option<f64>,
+    /// locomotion_mm over the draws whose locomotion status is ok.
+    pub locomotion_mm: Option<Stats>,
     /// Draws per status.
     pub status_counts: std::collections::BTreeMap<String, usize>,
     /// dJ/dln K_i by central differences at +-1 % (NaN where a side has no objective).
@@ -124,29 +143,14 @@ pub fn evaluate(cases: &[Case], precision: Precision, gpu: Option<&crate::backen
 /// Run the study on one resolved case.
 pub fn study(case: &Case, opt: &RobustOptions, precision: Precision, gpu: Option<&crate::backend::gpu::GpuContext>) -> Result<Robust, Error> {
     let n = case.robot.n();
-    let valves: Vec<usize> = if opt.valves.is_empty() { (0..n).collect() } else { opt.valves.clone() };
-    if let Some(v) = valves.iter().find(|v| **v >= n) {
-        return Err(Error::Override { arg: format!("--valves {}", v + 1), message: format!("the scene has {n} valves") });
-    }
-    if !(opt.tolerance >= 0.0 && opt.tolerance < 1.0) {
-        return Err(Error::Override { arg: format!("--tolerance {}", opt.tolerance), message: "expected a fraction in [0, 1), e.g. 2% or 0.02".into() });
-    }
-    let mut rng = SplitMix(opt.seed);
-    let mut rel = vec![];
+    opt.check(n)?;
+    let rel = draw_errors(n, opt);
     let mut cases = vec![case.clone()];
-    for _ in 0..opt.draws {
-        let mut d = vec![0.0; n];
-        for &i in &valves {
-            d[i] = match opt.distribution {
-                Distribution::Uniform => opt.tolerance * (2.0 * rng.next_f64() - 1.0),
-                Distribution::Normal => opt.tolerance * rng.normal(),
-            };
-        }
+    for d in &rel {
         let mut c = case.clone();
         for i in 0..n {
             c.robot.k[i] *= 1.0 + d[i];
         }
-        rel.push(d);
         cases.push(c);
     }
     // Central differences at +-1 % for every valve.
@@ -177,7 +181,20 @@ pub fn study(case: &Case, opt: &RobustOptions, precision: Precision, gpu: Option
             }
         })
         .collect();
-    Ok(Robust { nominal: nominal.j_vol, nominal_status: nominal.status, j_vol: stats(&js), status_counts, sensitivity, draws })
+    let locomotion_mm = case.events.locomotion.map(|_| {
+        let ls: Vec<f64> = draws.iter().filter_map(|(_, o)| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect();
+        stats(&ls)
+    });
+    Ok(Robust {
+        nominal: nominal.j_vol,
+        nominal_status: nominal.status,
+        j_vol: stats(&js),
+        nominal_locomotion_mm: nominal.locomotion.map(|l| l.mm),
+        locomotion_mm,
+        status_counts,
+        sensitivity,
+        draws,
+    })
 }
 
 /// Parse a tolerance: `2%` or `0.02`.
@@ -189,3 +206,175 @@ pub fn parse_tolerance(s: &str) -> Result<f64, String> {
     };
     v.map_err(|_| format!("`{s}`: expected a fraction (0.02) or a percentage (2%)"))
 }
+
+/// Options of a robust ranking of a sweep.
+#[derive(Debug, Clone)]
+pub struct RankOptions {
+    /// Designs first drawn: the best `top` by nominal J_vol.
+    pub top: usize,
+    /// The robust objective is this quantile of J_vol over the draws (0.05: p5).
+    pub quantile: f64,
+    /// At most this many designs evaluated under draws in all.
+    pub max_candidates: usize,
+}
+
+/// One design of a robust ranking.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RankedDesign {
+    /// Flat case of the sweep.
+    pub case: usize,
+    /// Nominal J_vol.
+    pub nominal: f64,
+    /// Rank by nominal J_vol (1 = the nominal optimum).
+    pub nominal_rank: usize,
+    /// The robust objective: the quantile of J_vol over the draws, a failed draw counting as
+    /// -infinity (None when more than the quantile's share of draws failed).
+    pub score: Option<f64>,
+    /// J_vol over the draws that have an objective.
+    pub j_vol: Stats,
+    /// Draws without an objective.
+    pub failed_draws: usize,
+    /// locomotion_mm over the draws (when the scene asks for locomotion).
+    pub locomotion_mm: Option<Stats>,
+}
+
+/// A robust ranking of a sweep's designs.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Ranking {
+    /// Designs evaluated under draws, best score first.
+    pub designs: Vec<RankedDesign>,
+    /// Cases of the sweep with a nominal objective.
+    pub with_objective: usize,
+    /// Whether every design whose nominal J_vol exceeds the best score was drawn (then no
+    /// undrawn design can beat the winner unless its quantile exceeds its own nominal value).
+    pub complete: bool,
+    /// Designs with nominal J_vol above the best score that were not drawn (max_candidates).
+    pub undrawn_above_best: usize,
+    /// Evaluations: nominal sweep + draws.
+    pub evaluations: usize,
+}
+
+/// Nearest-rank quantile of `v` (failed draws as -inf); None when it falls on a failed draw.
+pub fn quantile_with_failures(js: &[f64], failed: usize, q: f64) -> Option<f64> {
+    let n = js.len() + failed;
+    if n == 0 {
+        return None;
+    }
+    let r = ((q * n as f64).ceil() as usize).clamp(1, n);
+    if r <= failed {
+        return None;
+    }
+    let mut s = js.to_vec();
+    s.sort_by(f64::total_cmp);
+    Some(s[r - failed - 1])
+}
+
+/// The relative K errors of `draws` draws (draw x valve), as [`study`] draws them.
+pub fn draw_errors(n: usize, opt: &RobustOptions) -> Vec<Vec<f64>> {
+    let valves: Vec<usize> = if opt.valves.is_empty() { (0..n).collect() } else { opt.valves.clone() };
+    let mut rng = SplitMix(opt.seed);
+    (0..opt.draws)
+        .map(|_| {
+            let mut d = vec![0.0; n];
+            for &i in &valves {
+                d[i] = match opt.distribution {
+                    Distribution::Uniform => opt.tolerance * (2.0 * rng.next_f64() - 1.0),
+                    Distribution::Normal => opt.tolerance * rng.normal(),
+                };
+            }
+            d
+        })
+        .collect()
+}
+
+/// Rank a sweep's designs by a robust objective: the `quantile` of J_vol under the K errors of
+/// `opt`. Every design sees the same draws (common random numbers, so differences between
+/// designs are not sampling noise). The nominal sweep is evaluated first; the best `top`
+/// designs by nominal J_vol are drawn, then every further design whose nominal J_vol exceeds
+/// the best score so far, until none is left or `max_candidates` is reached.
+pub fn rank(
+    scene: &crate::scene::Scene,
+    opt: &RobustOptions,
+    rk: &RankOptions,
+    precision: Precision,
+    gpu: Option<&crate::backend::gpu::GpuContext>,
+) -> Result<Ranking, Error> {
+    let bad = |arg: String, message: String| Err(Error::Override { arg, message });
+    if !(rk.quantile > 0.0 && rk.quantile < 1.0) {
+        return bad(format!("--quantile {}", rk.quantile), "expected a number in (0, 1), e.g. 0.05 for p5".into());
+    }
+    if rk.top == 0 || rk.max_candidates < rk.top {
+        return bad(format!("--top {}", rk.top), format!("expected 1 <= top <= max candidates ({})", rk.max_candidates));
+    }
+    if opt.draws == 0 {
+        return bad("--draws 0".into(), "a robust ranking needs draws".into());
+    }
+    let n_cases = scene.case_count();
+    if n_cases > MAX_RANK_CASES {
+        return bad(
+            "--rank".into(),
+            format!("the sweep has {n_cases} cases; a robust ranking holds the nominal sweep in memory (at most {MAX_RANK_CASES}): narrow the sweep"),
+        );
+    }
+    let n = scene.base.n();
+    opt.check(n)?;
+    let all: Vec<usize> = (0..n_cases).collect();
+    let nominal = crate::backend::evaluate_indices(scene, &all, precision, gpu)?;
+    let mut order: Vec<usize> = all.into_iter().filter(|&i| nominal[i].status.has_objective() && nominal[i].j_vol.is_finite()).collect();
+    order.sort_by(|&a, &b| nominal[b].j_vol.total_cmp(&nominal[a].j_vol).then(a.cmp(&b)));
+    let errors = draw_errors(n, opt);
+    let mut designs: Vec<RankedDesign> = vec![];
+    let mut evaluations = n_cases;
+    let mut next = 0;
+    let mut batch = rk.top.min(order.len());
+    loop {
+        let chosen = &order[next..next + batch];
+        let mut cases = vec![];
+        for &c in chosen {
+            let base = scene.params(c).resolve();
+            for d in &errors {
+                let mut k = base.clone();
+                for i in 0..n {
+                    k.robot.k[i] *= 1.0 + d[i];
+                }
+                cases.push(k);
+            }
+        }
+        let out = evaluate(&cases, precision, gpu)?;
+        evaluations += cases.len();
+        for (j, &c) in chosen.iter().enumerate() {
+            let o = &out[j * opt.draws..(j + 1) * opt.draws];
+            let js: Vec<f64> = o.iter().filter(|o| o.status.has_objective()).map(|o| o.j_vol).collect();
+            let failed = opt.draws - js.len();
+            let locomotion_mm = scene.base.locomotion.map(|_| {
+                stats(&o.iter().filter_map(|o| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect::<Vec<_>>())
+            });
+            designs.push(RankedDesign {
+                case: c,
+                nominal: nominal[c].j_vol,
+                nominal_rank: next + j + 1,
+                score: quantile_with_failures(&js, failed, rk.quantile),
+                j_vol: stats(&js),
+                failed_draws: failed,
+                locomotion_mm,
+            });
+        }
+        next += batch;
+        let best = designs.iter().filter_map(|d| d.score).fold(f64::NEG_INFINITY, f64::max);
+        let above = order[next..].iter().take_while(|&&c| nominal[c].j_vol > best).count();
+        let room = rk.max_candidates - next;
+        if above == 0 || room == 0 {
+            designs.sort_by(|a, b| match (a.score, b.score) {
+                (Some(x), Some(y)) => y.total_cmp(&x),
+                (Some(_), None) => std::cmp::Ordering::Less,
+                (None, Some(_)) => std::cmp::Ordering::Greater,
+                (None, None) => a.nominal_rank.cmp(&b.nominal_rank),
+            }.then(a.nominal_rank.cmp(&b.nominal_rank)));
+            return Ok(Ranking { designs, with_objective: order.len(), complete: above == 0, undrawn_above_best: above, evaluations });
+        }
+        batch = above.min(room);
+    }
+}
+
+/// Largest sweep a robust ranking evaluates (the nominal outcomes are held in memory).
+pub const MAX_RANK_CASES: usize = 1 << 22;

@@ -25,6 +25,8 @@ pub struct EventSpec {
     pub rear: usize,
     /// Weights c1, c2, c3 of eq. 24.
     pub weights: [f64; 3],
+    /// The extender's kinematics, when the scene asks for locomotion.
+    pub locomotion: Option<crate::model::locomotion::Extender>,
 }
 
 /// Solver settings of a case.
@@ -140,6 +142,8 @@ pub struct Outcome {
     pub stats: Stats,
     /// Largest change of the state over the last cycle (the steady-state residual).
     pub cycle_residual: f64,
+    /// Locomotion per cycle (when the scene has a `[locomotion]` section).
+    pub locomotion: Option<crate::model::locomotion::Locomotion>,
 }
 
 impl Outcome {
@@ -161,6 +165,7 @@ impl Outcome {
             nonmonotone: false,
             stats: Stats::default(),
             cycle_residual: f64::NAN,
+            locomotion: None,
         }
     }
 }
@@ -521,6 +526,13 @@ pub fn outcome_from(
     let v_min: Vec<f64> = rec.x_min.iter().map(|x| x + 1.0).collect();
     let v_max: Vec<f64> = rec.x_max.iter().map(|x| x + 1.0).collect();
     let nonmonotone = (0..v_min.len()).any(|i| nonmonotone_on(p, i, v_min[i], v_max[i]));
+    let locomotion = ev.locomotion.map(|e| {
+        if status.has_objective() {
+            e.per_cycle(&rec.events)
+        } else {
+            crate::model::locomotion::Locomotion::failed(crate::model::locomotion::LocoStatus::NoObjective)
+        }
+    });
     Outcome {
         j_vol,
         v_fwd,
@@ -537,6 +549,7 @@ pub fn outcome_from(
         nonmonotone,
         stats,
         cycle_residual: residual,
+        locomotion,
     }
 }
 

@@ -283,10 +283,7 @@ pub struct Part {
 
 /// Write `dir/part.json`.
 pub fn write_part(dir: &Path, part: &Part) -> Result<(), Error> {
-    write_atomic(&dir.join("part.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, part).map_err(std::io::Error::other)?;
-        writeln!(w)
-    })
+    crate::output::atomic::write_json_atomic(&dir.join("part.json"), part)
 }
 
 /// Read `dir/part.json`.
@@ -522,10 +519,7 @@ pub fn finalize(scene: &Scene, chunks: &[PathBuf], out: &Path, mut info: summary
     for (k, v) in extra {
         sum[*k] = v.clone();
     }
-    write_atomic(&out.join("summary.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &sum).map_err(std::io::Error::other)?;
-        writeln!(w)
-    })?;
+    crate::output::atomic::write_json_atomic(&out.join("summary.json"), &sum)?;
     Ok(sum)
 }
 

@@ -14,3 +14,37 @@ pub enum BackendChoice {
     /// The WGSL kernels (robot scenes with method rk4 or rodas4, and FREE scenes).
     Gpu,
 }
+
+/// Evaluate the cases of `scene` at flat indices `idx` in one batch on the CPU (all threads)
+/// or on `gpu`; a case whose swept values fail validation gets an `invalid` outcome.
+pub fn evaluate_indices(
+    scene: &crate::scene::Scene,
+    idx: &[usize],
+    precision: crate::sim::Precision,
+    gpu: Option<&gpu::GpuContext>,
+) -> Result<Vec<crate::sim::Outcome>, crate::error::Error> {
+    let mut out: Vec<Option<crate::sim::Outcome>> = vec![None; idx.len()];
+    let mut cases = vec![];
+    let mut at = vec![];
+    for (j, &i) in idx.iter().enumerate() {
+        let p = scene.params(i);
+        match p.validate() {
+            Err((k, m)) => out[j] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
+            Ok(()) => {
+                let mut c = p.resolve();
+                // The rk4 kernel iterates the plain cycle map (no Anderson acceleration).
+                if gpu.is_some() && matches!(c.solver.method, crate::method::Method::Rk4 { .. }) {
+                    c.solver.accelerate = false;
+                }
+                cases.push(c);
+                at.push(j);
+            }
+        }
+    }
+    let backend = if gpu.is_some() { "gpu" } else { "cpu" };
+    let r = crate::bench::evaluate(&cases, precision, backend, gpu)?.0;
+    for (j, o) in at.into_iter().zip(r) {
+        out[j] = Some(o);
+    }
+    Ok(out.into_iter().map(|o| o.expect("every index evaluated")).collect())
+}

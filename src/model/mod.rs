@@ -13,6 +13,7 @@
 pub mod constants;
 pub mod free;
 pub mod input;
+pub mod locomotion;
 pub mod robot;
 
 pub use input::{Piece, Waveform, WaveKind, Window};

@@ -13,7 +13,7 @@ use crate::sim::Outcome;
 use std::path::Path;
 
 /// Metrics a heatmap can show.
-pub const METRICS: &[&str] = &["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "cycles"];
+pub const METRICS: &[&str] = &["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "cycles", "locomotion_mm", "locomotion_fwd_mm", "locomotion_rev_mm"];
 
 /// Value of a metric for one case (NaN when absent or failed).
 pub fn metric(o: &Outcome, name: &str) -> f64 {
@@ -30,6 +30,9 @@ pub fn metric(o: &Outcome, name: &str) -> f64 {
         "t_e" => opt(o.t_e),
         "t_f" => opt(o.t_f),
         "cycles" => o.cycles as f64,
+        "locomotion_mm" => o.locomotion.map_or(f64::NAN, |m| m.mm),
+        "locomotion_fwd_mm" => o.locomotion.map_or(f64::NAN, |m| m.fwd_mm),
+        "locomotion_rev_mm" => o.locomotion.map_or(f64::NAN, |m| m.rev_mm),
         _ => f64::NAN,
     }
 }

@@ -3,12 +3,14 @@
 //! Columns: `case`, `i_<key>` (0-based index along each axis), one per swept key (named as
 //! written in the scene), `k1..kN` (effective
 //! valve coefficients), `j_vol, v_fwd, v_rev, t_b, t_c, t_e, t_f`, `v<i>_min, v<i>_max` per
-//! actuator, `nonmonotone, cycles, status, message`, and with `output.work = true` the work
+//! actuator, with a `[locomotion]` section `locomotion_fwd_mm, locomotion_rev_mm,
+//! locomotion_mm, locomotion_status`, then `nonmonotone, cycles, status, message`, and with `output.work = true` the work
 //! counters `steps, rejected, rhs_evals, jac_evals`, and with `output.error_estimate = true`
 //! (or `--error-estimate`) the per-case accuracy estimate `j_vol_err, t_err` (empty where
 //! there is none; the message says why).
 
 use super::{fmt_f64, fmt_opt};
+use crate::model::locomotion::{LocoStatus, Locomotion};
 use crate::scene::Scene;
 use crate::sim::{ErrorEstimate, Outcome};
 use std::io::Write;
@@ -24,6 +26,9 @@ pub fn header(scene: &Scene) -> Vec<String> {
     for i in 1..=n {
         h.push(format!("v{i}_min"));
         h.push(format!("v{i}_max"));
+    }
+    if scene.base.locomotion.is_some() {
+        h.extend(["locomotion_fwd_mm", "locomotion_rev_mm", "locomotion_mm", "locomotion_status"].map(String::from));
     }
     h.extend(["nonmonotone", "cycles", "status", "message"].map(String::from));
     if scene.output.work {
@@ -47,6 +52,11 @@ pub fn row(scene: &Scene, idx: usize, o: &Outcome, est: Option<&ErrorEstimate>) 
     for i in 0..p.n() {
         r.push(fmt_f64(o.v_min[i]));
         r.push(fmt_f64(o.v_max[i]));
+    }
+    if scene.base.locomotion.is_some() {
+        let m = o.locomotion.unwrap_or(Locomotion::failed(LocoStatus::NoObjective));
+        r.extend([m.fwd_mm, m.rev_mm, m.mm].map(fmt_f64));
+        r.push(m.status.as_str().into());
     }
     r.push(if o.nonmonotone { "1" } else { "0" }.into());
     r.push(o.cycles.to_string());

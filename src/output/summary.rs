@@ -58,6 +58,12 @@ pub fn case_json(scene: &Scene, idx: usize, o: &Outcome) -> Value {
     for (k, v) in [("t_b", o.t_b), ("t_c", o.t_c), ("t_e", o.t_e), ("t_f", o.t_f)] {
         m.insert(k.into(), v.map(num).unwrap_or(Value::Null));
     }
+    if let Some(l) = o.locomotion {
+        m.insert("locomotion_fwd_mm".into(), num(l.fwd_mm));
+        m.insert("locomotion_rev_mm".into(), num(l.rev_mm));
+        m.insert("locomotion_mm".into(), num(l.mm));
+        m.insert("locomotion_status".into(), json!(l.status.as_str()));
+    }
     m.insert("cycles".into(), json!(o.cycles));
     m.insert("status".into(), json!(o.status.as_str()));
     Value::Object(m)

@@ -4,7 +4,8 @@
 //! `fluid.density`, `fluid.discharge_coefficient`,
 //! `valves.<i>.k|area|cd` (also `valves.k<i>`, `valves.area<i>`, `valves.cd<i>`),
 //! `accumulators.<i>.vref|radius|length|scale|c<n>` (also `accumulators.scale<i>` etc.),
-//! `laminar.pressure`, `input.low|amplitude|period|duty|rise`, `events.contact|anchor`,
+//! `laminar.pressure`, `input.low|amplitude|period|frequency|duty|rise`,
+//! `locomotion.alpha|beta|length`, `events.contact|anchor`,
 //! `objective.c1|c2|c3`, `solver.rtol|atol|dt|steady_tol|cycles|max_cycles`.
 
 /// A scalar of the scene.
@@ -45,6 +46,12 @@ pub enum Key {
     Duty,
     /// input.rise
     Rise,
+    /// locomotion.alpha (deg)
+    LocoAlpha,
+    /// locomotion.beta (deg)
+    LocoBeta,
+    /// locomotion.length (m)
+    LocoLength,
     /// events.contact
     Contact,
     /// events.anchor
@@ -126,6 +133,9 @@ pub fn parse_key(key: &str, n: usize, orders: &[usize]) -> Result<Key, String> {
         ("input", None, "frequency") => Key::Frequency,
         ("input", None, "duty") => Key::Duty,
         ("input", None, "rise") => Key::Rise,
+        ("locomotion", None, "alpha") => Key::LocoAlpha,
+        ("locomotion", None, "beta") => Key::LocoBeta,
+        ("locomotion", None, "length") => Key::LocoLength,
         ("events", None, "contact") => Key::Contact,
         ("events", None, "anchor") => Key::Anchor,
         ("objective", None, "c1") => Key::Weight(0),
@@ -175,6 +185,9 @@ impl Key {
             Key::Frequency => "input.frequency".into(),
             Key::Duty => "input.duty".into(),
             Key::Rise => "input.rise".into(),
+            Key::LocoAlpha => "locomotion.alpha".into(),
+            Key::LocoBeta => "locomotion.beta".into(),
+            Key::LocoLength => "locomotion.length".into(),
             Key::Contact => "events.contact".into(),
             Key::Anchor => "events.anchor".into(),
             Key::Weight(j) => format!("objective.c{}", j + 1),

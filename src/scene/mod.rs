@@ -155,6 +155,10 @@ pub struct Params {
     pub anchor: f64,
     /// Front, extender, rear (0-based).
     pub roles: [usize; 3],
+    /// The extender's (alpha, beta in deg, rest length in m; None: the extender
+    /// accumulator's length), when the scene asks for locomotion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub locomotion: Option<(f64, f64, Option<f64>)>,
     /// Objective weights.
     pub weights: [f64; 3],
     /// Method name.
@@ -266,7 +270,23 @@ impl Params {
                 self.max_cycles = whole(v);
                 self.max_cycles_raw = v;
             }
+            // Setting any of these asks for locomotion (Table II's extender by default).
+            Key::LocoAlpha => self.locomotion = Some((v, self.locomotion.map_or(-80.0, |l| l.1), self.locomotion.and_then(|l| l.2))),
+            Key::LocoBeta => self.locomotion = Some((self.locomotion.map_or(80.0, |l| l.0), v, self.locomotion.and_then(|l| l.2))),
+            Key::LocoLength => {
+                let (a, b) = self.locomotion.map_or((80.0, -80.0), |l| (l.0, l.1));
+                self.locomotion = Some((a, b, Some(v)));
+            }
         }
+    }
+
+    /// The extender's kinematics, when the scene asks for locomotion.
+    pub fn extender(&self) -> Option<crate::model::locomotion::Extender> {
+        self.locomotion.map(|(alpha_deg, beta_deg, length)| crate::model::locomotion::Extender {
+            alpha_deg,
+            beta_deg,
+            length: length.unwrap_or(self.accumulators[self.roles[1]].length),
+        })
     }
 
     /// Check every value; on failure return (dotted key, what was expected).
@@ -390,6 +410,19 @@ impl Params {
         if self.max_steps == 0 {
             return bad("solver.max_steps", "expected a positive step budget".into());
         }
+        if let Some((a, b, l)) = self.locomotion {
+            for (k, v) in [("locomotion.alpha", a), ("locomotion.beta", b)] {
+                if !(v.is_finite() && v.abs() < 90.0) {
+                    return bad(k, format!("expected a wrap angle in (-90, 90) deg, got {v}"));
+                }
+            }
+            if let Some(l) = l {
+                pos("locomotion.length", l)?;
+            }
+            if let Some(e) = self.extender() {
+                e.check().map_err(|m| ("locomotion".to_string(), m))?;
+            }
+        }
         Ok(())
     }
 
@@ -430,6 +463,7 @@ impl Params {
             extender: self.roles[1],
             rear: self.roles[2],
             weights: self.weights,
+            locomotion: self.extender(),
         };
         let method = match self.method.as_str() {
             "rk4" => Method::Rk4 { dt: self.dt },
@@ -613,6 +647,7 @@ impl Scene {
             contact: sf.events.contact,
             anchor: sf.events.anchor,
             roles,
+            locomotion: sf.locomotion.as_ref().map(|l| (l.alpha.unwrap_or(80.0), l.beta.unwrap_or(-80.0), l.length)),
             weights: [sf.objective.c1, sf.objective.c2, sf.objective.c3],
             method: s.method.clone().unwrap_or_else(|| "rodas4".into()),
             rtol,
@@ -678,6 +713,9 @@ impl Scene {
                     format!("unknown metric `{m}`; expected one of {}", crate::output::heatmap::METRICS.join(", ")),
                 ));
             }
+            if m.starts_with("locomotion") && base.locomotion.is_none() {
+                return Err(inv(&format!("output.heatmaps[{}]", k + 1), format!("`{m}` needs a [locomotion] section (the extender's kinematics)")));
+            }
         }
         let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
         if sf.run.chunk == Some(0) {
@@ -713,6 +751,8 @@ impl Scene {
             Key::Low | Key::Amplitude => b.input_unit.0.clone(),
             Key::Period | Key::Rise | Key::Dt => "s".into(),
             Key::Frequency => "Hz".into(),
+            Key::LocoAlpha | Key::LocoBeta => "deg".into(),
+            Key::LocoLength => "m".into(),
             Key::Contact | Key::Anchor => "V".into(),
             Key::Cycles | Key::MaxCycles => "cycles".into(),
         }
@@ -764,11 +804,15 @@ impl Scene {
             let key = parse_key(k.trim(), self.base.n(), &orders).map_err(err)?;
             let v: f64 = v.trim().parse().map_err(|_| err(format!("expected a number after `=`, got `{}`", v.trim())))?;
             self.base.set(key, v);
-            self.base.validate().map_err(|(k, m)| err(format!("{k}: {m}")))?;
             // An override of a swept quantity pins it: drop that axis.
             self.axes.retain(|a| !a.key.overlaps(&key));
         }
-        Ok(())
+        // Checked together, so that values set in pairs (two wrap angles) need not be valid
+        // one at a time.
+        self.base.validate().map_err(|(k, m)| crate::error::Error::Override {
+            arg: sets.iter().map(|s| format!("--set {s}")).collect::<Vec<_>>().join(" "),
+            message: format!("{k}: {m}"),
+        })
     }
 }
 

@@ -26,6 +26,8 @@ pub struct SceneFile {
     /// Event volumes.
     #[serde(default)]
     pub events: EventsSpec,
+    /// Locomotion per cycle from the extender's kinematics (adds locomotion columns).
+    pub locomotion: Option<LocomotionSpec>,
     /// Objective weights (eq. 24).
     #[serde(default)]
     pub objective: ObjectiveSpec,
@@ -107,6 +109,18 @@ pub struct LaminarSpec {
     pub unit: Option<String>,
     /// "piecewise" (linear below, sqrt above) or "smooth" (dP / (dP^2 + p_t^2)^(1/4)).
     pub shape: Option<String>,
+}
+
+/// The extender's kinematics for locomotion per cycle (seed 000 Table II, Fig. 2).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocomotionSpec {
+    /// Fiber angle alpha in degrees (default 80, Table II's extender).
+    pub alpha: Option<f64>,
+    /// Fiber angle beta in degrees (default -80).
+    pub beta: Option<f64>,
+    /// Rest length of the extender in m (default: the extender accumulator's `length`).
+    pub length: Option<f64>,
 }
 
 /// Pressure source.

@@ -21,7 +21,7 @@ pub fn paper() -> RobotParams {
 }
 
 pub fn events(n: usize) -> EventSpec {
-    EventSpec { contact: 1.12, anchor: 1.30, front: 0, extender: 1.min(n - 1), rear: n - 1, weights: [1.0; 3] }
+    EventSpec { contact: 1.12, anchor: 1.30, front: 0, extender: 1.min(n - 1), rear: n - 1, weights: [1.0; 3], locomotion: None }
 }
 
 pub fn solver(method: Method) -> SolverSettings {
