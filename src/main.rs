@@ -460,6 +460,9 @@ fn main() {
                     println!("  axis {} ({}): {} values in [{}, {}]", a.name, a.key.canonical(), a.values.len(),
                         a.values.iter().cloned().fold(f64::INFINITY, f64::min), a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
                 }
+                if let Some(e) = s.base.extender() {
+                    println!("  locomotion: extender {} / {} deg, length {} m (segment {})", e.alpha_deg, e.beta_deg, e.length, s.base.roles[1] + 1);
+                }
             }
         }
         Ok(())

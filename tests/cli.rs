@@ -110,6 +110,7 @@ fn check_reports_the_default_scene() {
     let (code, stdout, _) = run(&["check"]);
     assert_eq!(code, 0);
     assert!(stdout.contains("13924 cases"), "{stdout}");
+    assert!(stdout.contains("locomotion: extender 80 / -80 deg, length 0.3 m (segment 2)"), "{stdout}");
 }
 
 #[test]

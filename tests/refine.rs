@@ -101,3 +101,16 @@ fn refine_cli_writes_its_files_and_refuses_bad_options() {
         assert!(!dir.path().join("x").exists());
     }
 }
+
+#[test]
+fn refinement_on_the_gpu_finds_the_cpu_optimum() {
+    let Some(ctx) = common::gpu_context() else { return };
+    let s = paper_with_axes(
+        "[[sweep.axes]]\nkey = \"valves.area2\"\nstart = 8e-6\nstop = 1.8e-5\nstep = 5e-7\n\
+         [[sweep.axes]]\nkey = \"valves.area3\"\nstart = 5e-7\nstop = 5e-6\nstep = 5e-7\n",
+    );
+    let c = refine(&s, &opts("j_vol"), Precision::F64, None).unwrap();
+    let g = refine(&s, &opts("j_vol"), Precision::F64, Some(&ctx)).unwrap();
+    assert_eq!(c.best_case, g.best_case);
+    assert!((c.best - g.best).abs() < 1e-7, "{} vs {}", c.best, g.best);
+}

@@ -162,3 +162,17 @@ fn rank_cli_writes_its_files_and_refuses_bad_options() {
         assert!(String::from_utf8_lossy(&r.stderr).contains(want), "{extra:?}: {}", String::from_utf8_lossy(&r.stderr));
     }
 }
+
+#[test]
+fn robust_study_on_the_gpu_matches_the_cpu() {
+    let Some(ctx) = common::gpu_context() else { return };
+    let o = opts(0.02, Distribution::Uniform, 11, vec![]);
+    let o = RobustOptions { draws: 24, ..o };
+    let c = study(&paper_case(), &o, Precision::F64, None).unwrap();
+    let g = study(&paper_case(), &o, Precision::F64, Some(&ctx)).unwrap();
+    assert_eq!(c.status_counts, g.status_counts);
+    assert!((c.j_vol.mean - g.j_vol.mean).abs() < 1e-7 && (c.j_vol.p5 - g.j_vol.p5).abs() < 1e-7, "{:?} vs {:?}", c.j_vol, g.j_vol);
+    for (a, b) in c.sensitivity.iter().zip(&g.sensitivity) {
+        assert!((a - b).abs() < 1e-4, "{a} vs {b}");
+    }
+}
