@@ -492,7 +492,7 @@ pub fn robust(scene_path: Option<&Path>, opt: &RobustRunOptions) -> Result<(Path
             row.extend((0..n).map(|i| fmt_f64(case.robot.k[i] * (1.0 + rel[i]))));
             row.extend([o.j_vol, o.v_fwd, o.v_rev].map(fmt_f64));
             if case.events.locomotion.is_some() {
-                let l = o.locomotion.unwrap_or(crate::model::locomotion::Locomotion::failed(crate::model::locomotion::LocoStatus::NoObjective));
+                let l = o.locomotion_or_failed();
                 row.push(fmt_f64(l.mm));
                 row.push(l.status.as_str().into());
             }

@@ -63,6 +63,13 @@ fn flat(sizes: &[usize], ix: &[usize]) -> usize {
     ix.iter().zip(sizes).fold(0, |acc, (i, n)| acc * n + i)
 }
 
+/// Every combination of one index per axis (last axis fastest).
+fn cartesian(axes: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    axes.iter().fold(vec![vec![]], |acc, axis| {
+        acc.into_iter().flat_map(|p: Vec<usize>| axis.iter().map(move |&i| [p.clone(), vec![i]].concat())).collect()
+    })
+}
+
 /// Coarse stride of an axis of `n` values for about `points` points: a power of two.
 pub fn coarse_stride(n: usize, points: usize) -> usize {
     let cells = n.saturating_sub(1);
@@ -77,11 +84,8 @@ pub fn coarse_stride(n: usize, points: usize) -> usize {
 /// Refine the scene's sweep to its optimum of `opt.metric` (maximised).
 pub fn refine(scene: &Scene, opt: &RefineOptions, precision: Precision, gpu: Option<&crate::backend::gpu::GpuContext>) -> Result<Refined, Error> {
     let bad = |arg: String, message: String| Err(Error::Override { arg, message });
-    if !crate::output::heatmap::METRICS.contains(&opt.metric.as_str()) {
-        return bad(format!("--metric {}", opt.metric), format!("expected one of {}", crate::output::heatmap::METRICS.join(", ")));
-    }
-    if opt.metric.starts_with("locomotion") && scene.base.locomotion.is_none() {
-        return bad(format!("--metric {}", opt.metric), "the scene has no [locomotion] section".into());
+    if let Err(m) = crate::output::heatmap::check_metric(scene.base.locomotion.is_some(), &opt.metric) {
+        return bad(format!("--metric {}", opt.metric), m);
     }
     if opt.coarse < 2 || opt.keep == 0 {
         return bad(format!("--coarse {} --keep {}", opt.coarse, opt.keep), "expected coarse >= 2 points per axis and keep >= 1".into());
@@ -126,32 +130,20 @@ pub fn refine(scene: &Scene, opt: &RefineOptions, precision: Precision, gpu: Opt
         }
         v
     };
-    let mut grid = vec![vec![]];
-    for (k, &n) in sizes.iter().enumerate() {
-        let pts = axis_points(n, stride[k]);
-        grid = grid.into_iter().flat_map(|ix: Vec<usize>| pts.iter().map(move |&p| [ix.clone(), vec![p]].concat())).collect();
-    }
+    let grid = cartesian(&sizes.iter().zip(&stride).map(|(&n, &s)| axis_points(n, s)).collect::<Vec<_>>());
     run(grid.iter().map(|ix| flat(&sizes, ix)).collect(), &stride, &mut seen, &mut evaluated, &mut levels)?;
     // Around the `keep` best cases: offsets in -span..=span by `step` per axis.
     let around = |centres: &[usize], span: &[usize], step: &[usize]| -> Vec<usize> {
         let mut out = vec![];
         for &c in centres {
             let ix = scene.indices(c);
-            let mut pts = vec![vec![]];
-            for k in 0..d {
-                let (sp, st) = (span[k] as isize, step[k] as isize);
-                let mut axis = vec![];
-                let mut o = -sp;
-                while o <= sp {
-                    let i = ix[k] as isize + o;
-                    if i >= 0 && (i as usize) < sizes[k] {
-                        axis.push(i as usize);
-                    }
-                    o += st.max(1);
-                }
-                pts = pts.into_iter().flat_map(|p: Vec<usize>| axis.iter().map(move |&i| [p.clone(), vec![i]].concat())).collect();
-            }
-            out.extend(pts.iter().map(|p| flat(&sizes, p)));
+            let axes: Vec<Vec<usize>> = (0..d)
+                .map(|k| {
+                    let (centre, sp) = (ix[k] as isize, span[k] as isize);
+                    (-sp..=sp).step_by(step[k].max(1)).map(|o| centre + o).filter(|&i| i >= 0 && (i as usize) < sizes[k]).map(|i| i as usize).collect()
+                })
+                .collect();
+            out.extend(cartesian(&axes).iter().map(|p| flat(&sizes, p)));
         }
         out
     };
@@ -214,6 +206,12 @@ mod tests {
             assert!(s.is_power_of_two());
             assert!((n - 1) / s + 1 >= 9.min(n), "{n}: {s}");
         }
+    }
+
+    #[test]
+    fn cartesian_runs_the_last_axis_fastest() {
+        assert_eq!(cartesian(&[vec![0, 1], vec![5, 6, 7]]), vec![vec![0, 5], vec![0, 6], vec![0, 7], vec![1, 5], vec![1, 6], vec![1, 7]]);
+        assert_eq!(cartesian(&[vec![3], vec![]]), Vec::<Vec<usize>>::new());
     }
 
     #[test]

@@ -134,10 +134,9 @@ pub struct Robust {
     pub draws: Vec<(Vec<f64>, Outcome)>,
 }
 
-/// Evaluate cases on the CPU (all threads) or the GPU (RODAS4/DOPRI5/RK4 as the case says).
-pub fn evaluate(cases: &[Case], precision: Precision, gpu: Option<&crate::backend::gpu::GpuContext>) -> Result<Vec<Outcome>, Error> {
-    let backend = if gpu.is_some() { "gpu" } else { "cpu" };
-    crate::bench::evaluate(cases, precision, backend, gpu).map(|r| r.0)
+/// locomotion_mm over the outcomes whose locomotion status is ok.
+fn locomotion_stats<'a>(outcomes: impl Iterator<Item = &'a Outcome>) -> Stats {
+    stats(&outcomes.filter_map(|o| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect::<Vec<_>>())
 }
 
 /// Run the study on one resolved case.
@@ -162,7 +161,7 @@ pub fn study(case: &Case, opt: &RobustOptions, precision: Precision, gpu: Option
             cases.push(c);
         }
     }
-    let out = evaluate(&cases, precision, gpu)?;
+    let out = crate::backend::evaluate_cases(&cases, precision, gpu)?;
     let nominal = &out[0];
     let draws: Vec<(Vec<f64>, Outcome)> = rel.into_iter().zip(out[1..=opt.draws].iter().cloned()).collect();
     let js: Vec<f64> = draws.iter().filter(|(_, o)| o.status.has_objective()).map(|(_, o)| o.j_vol).collect();
@@ -181,10 +180,7 @@ pub fn study(case: &Case, opt: &RobustOptions, precision: Precision, gpu: Option
             }
         })
         .collect();
-    let locomotion_mm = case.events.locomotion.map(|_| {
-        let ls: Vec<f64> = draws.iter().filter_map(|(_, o)| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect();
-        stats(&ls)
-    });
+    let locomotion_mm = case.events.locomotion.map(|_| locomotion_stats(draws.iter().map(|(_, o)| o)));
     Ok(Robust {
         nominal: nominal.j_vol,
         nominal_status: nominal.status,
@@ -340,15 +336,13 @@ pub fn rank(
                 cases.push(k);
             }
         }
-        let out = evaluate(&cases, precision, gpu)?;
+        let out = crate::backend::evaluate_cases(&cases, precision, gpu)?;
         evaluations += cases.len();
         for (j, &c) in chosen.iter().enumerate() {
             let o = &out[j * opt.draws..(j + 1) * opt.draws];
             let js: Vec<f64> = o.iter().filter(|o| o.status.has_objective()).map(|o| o.j_vol).collect();
             let failed = opt.draws - js.len();
-            let locomotion_mm = scene.base.locomotion.map(|_| {
-                stats(&o.iter().filter_map(|o| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect::<Vec<_>>())
-            });
+            let locomotion_mm = scene.base.locomotion.map(|_| locomotion_stats(o.iter()));
             designs.push(RankedDesign {
                 case: c,
                 nominal: nominal[c].j_vol,

@@ -147,6 +147,13 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// The locomotion to write for a scene that asks for it: the computed one, or
+    /// `no_objective` (NaN strokes) for a case whose integration failed before it.
+    pub fn locomotion_or_failed(&self) -> crate::model::locomotion::Locomotion {
+        use crate::model::locomotion::{LocoStatus, Locomotion};
+        self.locomotion.unwrap_or(Locomotion::failed(LocoStatus::NoObjective))
+    }
+
     /// An outcome for a case that could not be evaluated at all.
     pub fn invalid(n: usize, message: String) -> Self {
         Outcome {

@@ -15,6 +15,17 @@ pub enum BackendChoice {
     Gpu,
 }
 
+/// Evaluate resolved cases in one batch on the CPU (all threads) or on `gpu` (RODAS4, DOPRI5
+/// or RK4 as the cases say).
+pub fn evaluate_cases(
+    cases: &[crate::scene::Case],
+    precision: crate::sim::Precision,
+    gpu: Option<&gpu::GpuContext>,
+) -> Result<Vec<crate::sim::Outcome>, crate::error::Error> {
+    let backend = if gpu.is_some() { "gpu" } else { "cpu" };
+    crate::bench::evaluate(cases, precision, backend, gpu).map(|r| r.0)
+}
+
 /// Evaluate the cases of `scene` at flat indices `idx` in one batch on the CPU (all threads)
 /// or on `gpu`; a case whose swept values fail validation gets an `invalid` outcome.
 pub fn evaluate_indices(
@@ -31,18 +42,12 @@ pub fn evaluate_indices(
         match p.validate() {
             Err((k, m)) => out[j] = Some(crate::sim::Outcome::invalid(p.n(), format!("{k}: {m}"))),
             Ok(()) => {
-                let mut c = p.resolve();
-                // The rk4 kernel iterates the plain cycle map (no Anderson acceleration).
-                if gpu.is_some() && matches!(c.solver.method, crate::method::Method::Rk4 { .. }) {
-                    c.solver.accelerate = false;
-                }
-                cases.push(c);
+                cases.push(p.resolve());
                 at.push(j);
             }
         }
     }
-    let backend = if gpu.is_some() { "gpu" } else { "cpu" };
-    let r = crate::bench::evaluate(&cases, precision, backend, gpu)?.0;
+    let r = evaluate_cases(&cases, precision, gpu)?;
     for (j, o) in at.into_iter().zip(r) {
         out[j] = Some(o);
     }

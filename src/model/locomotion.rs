@@ -74,10 +74,31 @@ impl Locomotion {
     }
 }
 
+/// Table II's extender wrap angles (deg).
+pub const TABLE_II_ANGLES: (f64, f64) = (80.0, -80.0);
+
+/// A scene's extender as written: wrap angles and, optionally, its rest length (None: the
+/// extender accumulator's length).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ExtenderSpec {
+    /// alpha in deg.
+    pub alpha_deg: f64,
+    /// beta in deg.
+    pub beta_deg: f64,
+    /// Rest length in m.
+    pub length: Option<f64>,
+}
+
+impl Default for ExtenderSpec {
+    fn default() -> Self {
+        ExtenderSpec { alpha_deg: TABLE_II_ANGLES.0, beta_deg: TABLE_II_ANGLES.1, length: None }
+    }
+}
+
 impl Extender {
     /// The seed's extender (Table II) with rest length `length` (m).
     pub fn paper(length: f64) -> Self {
-        Extender { alpha_deg: 80.0, beta_deg: -80.0, length }
+        Extender { alpha_deg: TABLE_II_ANGLES.0, beta_deg: TABLE_II_ANGLES.1, length }
     }
 
     /// Whether the angles give an extender whose length moves with its volume at rest

@@ -15,6 +15,17 @@ use std::path::Path;
 /// Metrics a heatmap can show.
 pub const METRICS: &[&str] = &["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f", "cycles", "locomotion_mm", "locomotion_fwd_mm", "locomotion_rev_mm"];
 
+/// Whether `name` is a metric of `scene` (locomotion metrics need a `[locomotion]` section).
+pub fn check_metric(scene_has_locomotion: bool, name: &str) -> Result<(), String> {
+    if !METRICS.contains(&name) {
+        return Err(format!("unknown metric `{name}`; expected one of {}", METRICS.join(", ")));
+    }
+    if name.starts_with("locomotion") && !scene_has_locomotion {
+        return Err(format!("`{name}` needs a [locomotion] section (the extender's kinematics)"));
+    }
+    Ok(())
+}
+
 /// Value of a metric for one case (NaN when absent or failed).
 pub fn metric(o: &Outcome, name: &str) -> f64 {
     let opt = |v: Option<f64>| v.unwrap_or(f64::NAN);

@@ -10,7 +10,6 @@
 //! there is none; the message says why).
 
 use super::{fmt_f64, fmt_opt};
-use crate::model::locomotion::{LocoStatus, Locomotion};
 use crate::scene::Scene;
 use crate::sim::{ErrorEstimate, Outcome};
 use std::io::Write;
@@ -54,7 +53,7 @@ pub fn row(scene: &Scene, idx: usize, o: &Outcome, est: Option<&ErrorEstimate>) 
         r.push(fmt_f64(o.v_max[i]));
     }
     if scene.base.locomotion.is_some() {
-        let m = o.locomotion.unwrap_or(Locomotion::failed(LocoStatus::NoObjective));
+        let m = o.locomotion_or_failed();
         r.extend([m.fwd_mm, m.rev_mm, m.mm].map(fmt_f64));
         r.push(m.status.as_str().into());
     }

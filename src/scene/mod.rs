@@ -155,10 +155,9 @@ pub struct Params {
     pub anchor: f64,
     /// Front, extender, rear (0-based).
     pub roles: [usize; 3],
-    /// The extender's (alpha, beta in deg, rest length in m; None: the extender
-    /// accumulator's length), when the scene asks for locomotion.
+    /// The extender, when the scene asks for locomotion.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub locomotion: Option<(f64, f64, Option<f64>)>,
+    pub locomotion: Option<crate::model::locomotion::ExtenderSpec>,
     /// Objective weights.
     pub weights: [f64; 3],
     /// Method name.
@@ -271,21 +270,18 @@ impl Params {
                 self.max_cycles_raw = v;
             }
             // Setting any of these asks for locomotion (Table II's extender by default).
-            Key::LocoAlpha => self.locomotion = Some((v, self.locomotion.map_or(-80.0, |l| l.1), self.locomotion.and_then(|l| l.2))),
-            Key::LocoBeta => self.locomotion = Some((self.locomotion.map_or(80.0, |l| l.0), v, self.locomotion.and_then(|l| l.2))),
-            Key::LocoLength => {
-                let (a, b) = self.locomotion.map_or((80.0, -80.0), |l| (l.0, l.1));
-                self.locomotion = Some((a, b, Some(v)));
-            }
+            Key::LocoAlpha => self.locomotion.get_or_insert_with(Default::default).alpha_deg = v,
+            Key::LocoBeta => self.locomotion.get_or_insert_with(Default::default).beta_deg = v,
+            Key::LocoLength => self.locomotion.get_or_insert_with(Default::default).length = Some(v),
         }
     }
 
     /// The extender's kinematics, when the scene asks for locomotion.
     pub fn extender(&self) -> Option<crate::model::locomotion::Extender> {
-        self.locomotion.map(|(alpha_deg, beta_deg, length)| crate::model::locomotion::Extender {
-            alpha_deg,
-            beta_deg,
-            length: length.unwrap_or(self.accumulators[self.roles[1]].length),
+        self.locomotion.map(|l| crate::model::locomotion::Extender {
+            alpha_deg: l.alpha_deg,
+            beta_deg: l.beta_deg,
+            length: l.length.unwrap_or(self.accumulators[self.roles[1]].length),
         })
     }
 
@@ -410,14 +406,14 @@ impl Params {
         if self.max_steps == 0 {
             return bad("solver.max_steps", "expected a positive step budget".into());
         }
-        if let Some((a, b, l)) = self.locomotion {
-            for (k, v) in [("locomotion.alpha", a), ("locomotion.beta", b)] {
+        if let Some(l) = self.locomotion {
+            for (k, v) in [("locomotion.alpha", l.alpha_deg), ("locomotion.beta", l.beta_deg)] {
                 if !(v.is_finite() && v.abs() < 90.0) {
                     return bad(k, format!("expected a wrap angle in (-90, 90) deg, got {v}"));
                 }
             }
-            if let Some(l) = l {
-                pos("locomotion.length", l)?;
+            if let Some(len) = l.length {
+                pos("locomotion.length", len)?;
             }
             if let Some(e) = self.extender() {
                 e.check().map_err(|m| ("locomotion".to_string(), m))?;
@@ -647,7 +643,10 @@ impl Scene {
             contact: sf.events.contact,
             anchor: sf.events.anchor,
             roles,
-            locomotion: sf.locomotion.as_ref().map(|l| (l.alpha.unwrap_or(80.0), l.beta.unwrap_or(-80.0), l.length)),
+            locomotion: sf.locomotion.as_ref().map(|l| {
+                let d = crate::model::locomotion::ExtenderSpec::default();
+                crate::model::locomotion::ExtenderSpec { alpha_deg: l.alpha.unwrap_or(d.alpha_deg), beta_deg: l.beta.unwrap_or(d.beta_deg), length: l.length }
+            }),
             weights: [sf.objective.c1, sf.objective.c2, sf.objective.c3],
             method: s.method.clone().unwrap_or_else(|| "rodas4".into()),
             rtol,
@@ -707,15 +706,7 @@ impl Scene {
             }
         }
         for (k, m) in sf.output.heatmaps.iter().enumerate() {
-            if !crate::output::heatmap::METRICS.contains(&m.as_str()) {
-                return Err(inv(
-                    &format!("output.heatmaps[{}]", k + 1),
-                    format!("unknown metric `{m}`; expected one of {}", crate::output::heatmap::METRICS.join(", ")),
-                ));
-            }
-            if m.starts_with("locomotion") && base.locomotion.is_none() {
-                return Err(inv(&format!("output.heatmaps[{}]", k + 1), format!("`{m}` needs a [locomotion] section (the extender's kinematics)")));
-            }
+            crate::output::heatmap::check_metric(base.locomotion.is_some(), m).map_err(|e| inv(&format!("output.heatmaps[{}]", k + 1), e))?;
         }
         let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
         if sf.run.chunk == Some(0) {
