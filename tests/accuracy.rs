@@ -7,10 +7,12 @@
 
 mod common;
 use common::*;
-use softsweep::method::Method;
-use softsweep::model::FlowLaw;
-use softsweep::scene::{Accuracy, Case};
-use softsweep::sim::{estimate, run_case, tighter, Precision};
+use softsweep::ode::Method;
+use softsweep::models::robot::FlowLaw;
+use softsweep::model::Accuracy;
+use softsweep::models::robot::Case;
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{estimate, run_case, tighter};
 
 fn holdout(n: usize, seed: u64, flow: FlowLaw, rtol: f64) -> Vec<Case> {
     let mut r = Rng(seed);
@@ -54,7 +56,7 @@ fn check(name: &str, cases: &[Case], precision: Precision) {
         // A case stopped by the cycle cap is flagged by its status: its distance to the steady
         // state (the reference runs 2,000 cycles) is not solver error, which is what the
         // estimate measures (the tighter evaluation has the same cap).
-        if o.status == softsweep::sim::Status::NoSteadyState {
+        if o.status == softsweep::models::robot::sim::Status::NoSteadyState {
             capped += 1;
             continue;
         }
@@ -93,7 +95,7 @@ fn check(name: &str, cases: &[Case], precision: Precision) {
 #[test]
 fn error_estimate_bounds_the_true_error_at_the_presets_in_f64() {
     for a in [Accuracy::Fast, Accuracy::Balanced] {
-        let (rtol, _, _) = a.settings();
+        let (rtol, _, _) = softsweep::models::robot::scene::accuracy_settings(a);
         check(&format!("f64 {}", a.as_str()), &holdout(120, 1077 + (-rtol.log10()) as u64, FlowLaw::Sqrt, rtol), Precision::F64);
     }
 }

@@ -3,9 +3,10 @@
 
 mod common;
 use common::*;
-use softsweep::method::{explicit, rosenbrock, tableau, Dense, Method, Observer, OdeSystem, Stats};
-use softsweep::model::{FlowLaw, Robot, RobotParams, WaveKind, Waveform};
-use softsweep::sim::{run_case, run_record, Precision, Record, Status};
+use softsweep::ode::{explicit, rosenbrock, tableau, Dense, Method, Observer, OdeSystem, Stats};
+use softsweep::models::robot::{FlowLaw, Robot, RobotParams, WaveKind, Waveform};
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case, run_record, Record, Status};
 
 /// One segment, linear accumulator P = c x, held input u through the sqrt law:
 /// g = u - c x obeys dg/dt = -(c K / Vref) sqrt(g), so sqrt(g) falls linearly,
@@ -124,8 +125,8 @@ const T_END: f64 = 0.25;
 #[allow(dead_code)]
 fn reference(sys: &Robot<f64, 3>) -> [f64; 3] {
     let mut st = Stats::default();
-    let mut b = softsweep::method::Budget { steps_left: u64::MAX };
-    explicit::adaptive(&tableau::DOPRI5, sys, 0.0, T_END, [0.0; 3], 1e-14, 1e-16, &mut softsweep::method::NoObserver, &mut st, &mut b).unwrap()
+    let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
+    explicit::adaptive(&tableau::DOPRI5, sys, 0.0, T_END, [0.0; 3], 1e-14, 1e-16, &mut softsweep::ode::NoObserver, &mut st, &mut b).unwrap()
 }
 
 fn err(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -152,16 +153,16 @@ fn refs(sys: &Robot<f64, 3>) -> Vec<[f64; 3]> {
     (1..=5)
         .map(|k| {
             let mut st = Stats::default();
-            let mut b = softsweep::method::Budget { steps_left: u64::MAX };
-            explicit::adaptive(&tableau::DOPRI5, sys, 0.0, k as f64 * 0.05, [0.0; 3], 1e-14, 1e-16, &mut softsweep::method::NoObserver, &mut st, &mut b).unwrap()
+            let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
+            explicit::adaptive(&tableau::DOPRI5, sys, 0.0, k as f64 * 0.05, [0.0; 3], 1e-14, 1e-16, &mut softsweep::ode::NoObserver, &mut st, &mut b).unwrap()
         })
         .collect()
 }
 
 fn fixed_from(method: &str, sys: &Robot<f64, 3>, t0: f64, t1: f64, y0: [f64; 3], h: f64) -> [f64; 3] {
     let mut st = Stats::default();
-    let mut b = softsweep::method::Budget { steps_left: u64::MAX };
-    let mut o = softsweep::method::NoObserver;
+    let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
+    let mut o = softsweep::ode::NoObserver;
     match method {
         "rk4" => explicit::fixed_step(&tableau::RK4, sys, t0, t1, y0, h, &mut o, &mut st, &mut b).unwrap(),
         "dopri5" => explicit::fixed_step(&tableau::DOPRI5, sys, t0, t1, y0, h, &mut o, &mut st, &mut b).unwrap(),
@@ -172,8 +173,8 @@ fn fixed_from(method: &str, sys: &Robot<f64, 3>, t0: f64, t1: f64, y0: [f64; 3],
 
 fn fixed(method: &str, sys: &Robot<f64, 3>, h: f64) -> [f64; 3] {
     let mut st = Stats::default();
-    let mut b = softsweep::method::Budget { steps_left: u64::MAX };
-    let mut o = softsweep::method::NoObserver;
+    let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
+    let mut o = softsweep::ode::NoObserver;
     match method {
         "rk4" => explicit::fixed_step(&tableau::RK4, sys, 0.0, T_END, [0.0; 3], h, &mut o, &mut st, &mut b).unwrap(),
         "dopri5" => explicit::fixed_step(&tableau::DOPRI5, sys, 0.0, T_END, [0.0; 3], h, &mut o, &mut st, &mut b).unwrap(),
@@ -207,7 +208,7 @@ fn dense_output_converges_between_steps() {
     let mut errs = vec![];
     for h in [2e-3, 1e-3, 5e-4] {
         let mut st = Stats::default();
-        let mut b = softsweep::method::Budget { steps_left: u64::MAX };
+        let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
         let mut obs = Last::<3>(vec![]);
         explicit::fixed_step(&tableau::DOPRI5, &sys, 0.0, T_END, [0.0; 3], h, &mut obs, &mut st, &mut b).unwrap();
         // The DOPRI5 continuous extension needs its stage weights: use the adaptive driver's
@@ -217,8 +218,8 @@ fn dense_output_converges_between_steps() {
         for d in obs.0.iter().step_by(4) {
             let tm = d.t0 + 0.5 * d.h;
             let mut st2 = Stats::default();
-            let mut b2 = softsweep::method::Budget { steps_left: u64::MAX };
-            let yr = explicit::adaptive(&tableau::DOPRI5, &sys, 0.0, tm, [0.0; 3], 1e-14, 1e-16, &mut softsweep::method::NoObserver, &mut st2, &mut b2).unwrap();
+            let mut b2 = softsweep::ode::Budget { steps_left: u64::MAX };
+            let yr = explicit::adaptive(&tableau::DOPRI5, &sys, 0.0, tm, [0.0; 3], 1e-14, 1e-16, &mut softsweep::ode::NoObserver, &mut st2, &mut b2).unwrap();
             worst = worst.max(err(&d.at(tm), &yr));
         }
         errs.push(worst);
@@ -241,18 +242,18 @@ fn dopri5_continuous_extension_is_fourth_order_or_better() {
         while t < T_END - 1e-12 {
             let mut obs = Last::<3>(vec![]);
             let mut st = Stats::default();
-            let mut b = softsweep::method::Budget { steps_left: u64::MAX };
+            let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
             // One adaptive call over exactly one step of size h (tolerances loose so it is accepted).
             explicit::adaptive(&tableau::DOPRI5, &sys, t, t + h, y, 1e3, 1e3, &mut obs, &mut st, &mut b).unwrap();
             for d in &obs.0 {
                 let tm = d.t0 + 0.5 * d.h;
                 let mut st2 = Stats::default();
-                let mut b2 = softsweep::method::Budget { steps_left: u64::MAX };
-                let yr = explicit::adaptive(&tableau::DOPRI5, &sys, 0.0, tm, [0.0; 3], 1e-14, 1e-16, &mut softsweep::method::NoObserver, &mut st2, &mut b2).unwrap();
+                let mut b2 = softsweep::ode::Budget { steps_left: u64::MAX };
+                let yr = explicit::adaptive(&tableau::DOPRI5, &sys, 0.0, tm, [0.0; 3], 1e-14, 1e-16, &mut softsweep::ode::NoObserver, &mut st2, &mut b2).unwrap();
                 // Compare only the interpolation error: restart the reference from the step start.
                 let mut st3 = Stats::default();
-                let mut b3 = softsweep::method::Budget { steps_left: u64::MAX };
-                let ylocal = explicit::adaptive(&tableau::DOPRI5, &sys, d.t0, tm, d.y0(), 1e-14, 1e-16, &mut softsweep::method::NoObserver, &mut st3, &mut b3).unwrap();
+                let mut b3 = softsweep::ode::Budget { steps_left: u64::MAX };
+                let ylocal = explicit::adaptive(&tableau::DOPRI5, &sys, d.t0, tm, d.y0(), 1e-14, 1e-16, &mut softsweep::ode::NoObserver, &mut st3, &mut b3).unwrap();
                 let _ = yr;
                 worst = worst.max(err(&d.at(tm), &ylocal));
                 y = d.y1();
@@ -379,8 +380,8 @@ fn convergence_orders_on_the_pure_sqrt_law_are_measured_and_below_theory() {
         .iter()
         .map(|&t| {
             let mut st = Stats::default();
-            let mut b = softsweep::method::Budget { steps_left: u64::MAX };
-            rosenbrock::adaptive(&tableau::RODAS4, &sys, 0.0, t, [0.0; 3], 1e-13, 1e-15, &mut softsweep::method::NoObserver, &mut st, &mut b).unwrap()
+            let mut b = softsweep::ode::Budget { steps_left: u64::MAX };
+            rosenbrock::adaptive(&tableau::RODAS4, &sys, 0.0, t, [0.0; 3], 1e-13, 1e-15, &mut softsweep::ode::NoObserver, &mut st, &mut b).unwrap()
         })
         .collect();
     for (method, theory, hs) in <[(&str, f64, Vec<f64>); 4]>::from([

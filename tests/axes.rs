@@ -3,8 +3,8 @@
 //! same values given with --set, each axis changes the result, and the GPU agrees.
 
 mod common;
-use softsweep::scene::Scene;
-use softsweep::sim::Precision;
+use common::Scene;
+use softsweep::model::Precision;
 
 const AXES: &[(&str, [f64; 2])] = &[
     ("input.amplitude", [70.0, 96.0]),
@@ -21,34 +21,34 @@ fn sweep() -> Scene {
     for (k, v) in AXES {
         t += &format!("[[sweep.axes]]\nkey = \"{k}\"\nvalues = [{:e}, {:e}]\n", v[0], v[1]);
     }
-    Scene::from_str(&t, "axes.toml", "axes").unwrap()
+    Scene::parse(&t, "axes.toml", "axes").unwrap()
 }
 
 #[test]
 fn future_work_axes_sweep_like_k() {
     let s = sweep();
-    assert_eq!(s.case_count(), 32);
+    assert_eq!(s.count(), 32);
     let all: Vec<usize> = (0..32).collect();
-    let out = softsweep::backend::evaluate_indices(&s, &all, Precision::F64, None).unwrap();
+    let out = s.evaluate_with(&all, Precision::F64, None).unwrap();
     assert!(out.iter().all(|o| o.status.has_objective()), "{:?}", out.iter().map(|o| o.status).collect::<Vec<_>>());
     // Each case equals the base scene with the case's values given by --set.
     for i in [0, 7, 19, 31] {
-        let mut one = Scene::default_scene();
-        let ix = s.indices(i);
+        let mut one = common::default_scene();
+        let ix = s.space.indices(i);
         let mut sets: Vec<String> = vec!["valves.area2=1.0986e-5".into(), "valves.area3=1.5488e-6".into()];
         sets.extend(AXES.iter().zip(&ix).map(|((k, v), &j)| format!("{k}={:e}", v[j])));
         one.apply_overrides(&sets).unwrap();
-        assert_eq!(one.case_count(), 1);
-        let o = softsweep::backend::evaluate_indices(&one, &[0], Precision::F64, None).unwrap().remove(0);
+        assert_eq!(one.count(), 1);
+        let o = one.evaluate_with(&[0], Precision::F64, None).unwrap().remove(0);
         assert_eq!(o.j_vol, out[i].j_vol, "case {i}");
         assert_eq!(o.t_c, out[i].t_c, "case {i}");
     }
     // Every axis moves the result: the pairs of cases that differ in that axis alone differ in
     // J_vol or, where an event is missing at both (J_vol = 0, e.g. Act 1 short of V_a at 70
     // kPa), in the actuators' volume ranges or the event times.
-    let differ = |a: &softsweep::sim::Outcome, b: &softsweep::sim::Outcome| {
+    let differ = |a: &softsweep::models::robot::sim::Outcome, b: &softsweep::models::robot::sim::Outcome| {
         let near = |x: f64, y: f64| (x - y).abs() <= 1e-6;
-        let t = |o: &softsweep::sim::Outcome| [o.t_b, o.t_c, o.t_e, o.t_f].map(|t| t.unwrap_or(-1.0));
+        let t = |o: &softsweep::models::robot::sim::Outcome| [o.t_b, o.t_c, o.t_e, o.t_f].map(|t| t.unwrap_or(-1.0));
         !near(a.j_vol, b.j_vol)
             || a.v_max.iter().zip(&b.v_max).chain(a.v_min.iter().zip(&b.v_min)).any(|(x, y)| !near(*x, *y))
             || t(a).iter().zip(t(b)).any(|(x, y)| !near(*x, y))
@@ -75,8 +75,8 @@ fn future_work_axes_agree_on_the_gpu() {
     let Some(ctx) = common::gpu_context() else { return };
     let s = sweep();
     let all: Vec<usize> = (0..32).collect();
-    let cpu = softsweep::backend::evaluate_indices(&s, &all, Precision::F64, None).unwrap();
-    let gpu = softsweep::backend::evaluate_indices(&s, &all, Precision::F64, Some(&ctx)).unwrap();
+    let cpu = s.evaluate_with(&all, Precision::F64, None).unwrap();
+    let gpu = s.evaluate_with(&all, Precision::F64, Some(&ctx)).unwrap();
     for i in 0..32 {
         assert_eq!(cpu[i].status, gpu[i].status, "case {i}");
         assert!((cpu[i].j_vol - gpu[i].j_vol).abs() < 1e-6, "case {i}: {} vs {}", cpu[i].j_vol, gpu[i].j_vol);

@@ -2,8 +2,7 @@
 //! benchmark: docs/PERFORMANCE.md), the stratified sample, presets and `--error-estimate`.
 
 mod common;
-use softsweep::bench::{sample, stratified};
-use softsweep::scene::Scene;
+use softsweep::studies::bench::{sample, stratified};
 use std::process::Command;
 
 fn run(args: &[&str]) -> (i32, String, String) {
@@ -27,7 +26,7 @@ fn bench_writes_a_work_precision_study_whose_errors_fall_with_the_tolerance() {
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("on 4 cases"), "{stdout}");
     let r = rows(&out.join("bench.csv"));
-    let header: Vec<&str> = softsweep::output::bench::HEADER.to_vec();
+    let header: Vec<&str> = softsweep::studies::bench::report::HEADER.to_vec();
     assert_eq!(csv::Reader::from_path(out.join("bench.csv")).unwrap().headers().unwrap().iter().collect::<Vec<_>>(), header);
     // Quick ladder: two rungs each of rodas4, rodas3, dopri5, rk4, f32 (pure and laminar) and
     // the laminar model ladder.
@@ -90,18 +89,18 @@ fn bench_on_the_gpu_adds_gpu_rows_that_agree_with_the_reference() {
 
 #[test]
 fn samples_are_distinct_in_range_and_reach_the_objective() {
-    let s = Scene::default_scene();
+    let s = common::default_scene();
     let g = sample(&s, 64);
     assert_eq!(g.len(), 64);
-    assert!(g.windows(2).all(|w| w[0] < w[1]) && *g.last().unwrap() < s.case_count());
+    assert!(g.windows(2).all(|w| w[0] < w[1]) && *g.last().unwrap() < s.count());
     // Corners included: the grid sample spans every axis.
-    assert_eq!((g[0], *g.last().unwrap()), (0, s.case_count() - 1));
+    assert_eq!((g[0], *g.last().unwrap()), (0, s.count() - 1));
     let st = stratified(&s, 32);
     assert_eq!(st.len(), 32);
-    assert!(st.windows(2).all(|w| w[0] < w[1]) && *st.last().unwrap() < s.case_count());
+    assert!(st.windows(2).all(|w| w[0] < w[1]) && *st.last().unwrap() < s.count());
     // Most of a 4 x 4 grid sample of the paper sweep has J = 0; the stratified one must reach
     // both J > 0 and J = 0 (the paper's optimum region is small valve 3 areas).
-    let js: Vec<f64> = st.iter().map(|&i| softsweep::backend::cpu::eval_case(&s, i, softsweep::sim::Precision::F64).j_vol).collect();
+    let js: Vec<f64> = st.iter().map(|&i| s.evaluate_with(&[i], softsweep::model::Precision::F64, None).unwrap()[0].j_vol).collect();
     let pos = js.iter().filter(|j| **j > 0.0).count();
     assert!(pos >= 8 && pos < js.len(), "J > 0 in {pos} of {}", js.len());
 }

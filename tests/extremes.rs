@@ -16,8 +16,10 @@
 
 mod common;
 use common::{gpu_context, Rng};
-use softsweep::scene::{Case, Scene};
-use softsweep::sim::{run_case, run_case_checked, Outcome, Precision, Status};
+use softsweep::models::robot::Case;
+use common::Scene;
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case, run_case_checked, Outcome, Status};
 
 const TABLE_III: [[f64; 4]; 3] = [[1.60, 5.92, -11.14, 7.18], [0.44, 6.64, -8.79, 4.28], [-0.28, 10.61, -12.39, 5.06]];
 
@@ -104,8 +106,8 @@ fn scenes() -> Vec<(Generated, Case)> {
     (0..240)
         .map(|i| {
             let g = generate(i, &mut r);
-            let s = Scene::from_str(&g.text, &format!("extreme-{i}.toml"), "extreme").unwrap_or_else(|e| panic!("generated scene {i} does not parse: {e}\n{}", g.text));
-            assert_eq!(s.case_count(), 1);
+            let s = Scene::parse(&g.text, &format!("extreme-{i}.toml"), "extreme").unwrap_or_else(|e| panic!("generated scene {i} does not parse: {e}\n{}", g.text));
+            assert_eq!(s.count(), 1);
             let p = s.params(0);
             p.validate().unwrap_or_else(|e| panic!("scene {i}: {e:?}\n{}", g.text));
             (g, p.resolve())
@@ -136,7 +138,7 @@ fn generated_extreme_scenes_end_finite_or_with_a_status_and_conserve_mass() {
     let mut worst_mass = 0.0f64;
     let (mut sharp, mut finished) = (0, 0);
     let mut counts = std::collections::BTreeMap::new();
-    let outs: Vec<(Outcome, Option<softsweep::sim::MassBalance>)> = {
+    let outs: Vec<(Outcome, Option<softsweep::models::robot::sim::MassBalance>)> = {
         use rayon::prelude::*;
         all.par_iter().map(|(_, c)| run_case_checked(&c.robot, &c.events, &c.solver, Precision::F64)).collect()
     };
@@ -191,7 +193,7 @@ fn gpu_ends_every_extreme_scene_with_the_cpu_status() {
                 continue;
             }
             let batch: Vec<Case> = pick.iter().map(|&k| cases[k].clone()).collect();
-            let gpu = ctx.run_rodas4(&batch, f64_).unwrap();
+            let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &batch, f64_).unwrap();
             let precision = if f64_ { Precision::F64 } else { Precision::F32 };
             for (k, (c, g)) in pick.iter().zip(batch.iter().zip(&gpu)) {
                 let i = idx[*k];

@@ -53,7 +53,7 @@ fn accumulator_fit_recovers_table_iii_order_and_coefficients_from_noisy_data() {
         assert!(snippet.starts_with("[[accumulators]]\nunit = \"kPa\"\ncoefficients = ["), "{snippet}");
         // The snippet parses as a scene's accumulator.
         let scene = common::scene("fit", "").replacen("[[accumulators]]\nunit = \"100kPa\"\ncoefficients = [1.60, 5.92, -11.14, 7.18]\n", &snippet, 1);
-        softsweep::scene::Scene::from_str(&scene, "fit.toml", "fit").unwrap();
+        common::Scene::parse(&scene, "fit.toml", "fit").unwrap();
     }
 }
 
@@ -104,7 +104,7 @@ fn valve_fit_recovers_k_within_one_percent_from_noisy_bench_data() {
         let f = valve::fit(&t, &o).unwrap();
         assert!((f.k / k - 1.0).abs() < 0.01, "K {:e} vs {k:e} ({f:?})", f.k);
         assert_eq!(f.strokes, 6);
-        let want_area = softsweep::model::constants::area_from_k(k, 0.62, 997.45);
+        let want_area = softsweep::models::robot::constants::area_from_k(k, 0.62, 997.45);
         assert!((f.area / want_area - 1.0).abs() < 0.01);
         assert!(f.relative_rms < 0.05, "{f:?}");
         // Without trimming the acceleration transients, K comes out low by more.

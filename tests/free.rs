@@ -3,12 +3,13 @@
 
 mod common;
 use common::{gpu_context, Rng};
-use softsweep::backend::cpu::free as cpu;
-use softsweep::model::free::{self, Fiber, FreeOutcome, Status};
-use softsweep::scene::free::FreeScene;
+use softsweep::model::Precision;
+use softsweep::models::free::kinematics::{self as free, Fiber, FreeOutcome, Status};
+
+type FreeScene = softsweep::sweep::Sweep<softsweep::models::free::FreeModel>;
 
 fn scene(text: &str) -> FreeScene {
-    FreeScene::from_str(text, "test.toml", "test").unwrap_or_else(|e| panic!("{e}"))
+    FreeScene::parse(text, "test.toml", "test").unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A scene whose axes hold the given values (a product design over random axis values).
@@ -89,15 +90,15 @@ const F64_BOUND: [f64; 5] = [1e-13, 1e-13, 1e-11, 1e-11, 1e-11];
 fn gpu_and_f32_agree_with_the_f64_reference_on_100k_random_cases() {
     // 50 x 50 x 8 x 5 = 100,000 cases; a tenth of the angles within 1 deg of 0, +90 and -90.
     let s = random_cases_v(50, 8, 5, 7, &|i, n| 1.0 + 1e-3 + 1.5 * (i as f64 / (n - 1) as f64));
-    let n = s.case_count();
+    let n = s.count();
     assert_eq!(n, 100_000);
     let idx: Vec<usize> = (0..n).collect();
-    let r64 = cpu::evaluate::<f64>(&s, &idx);
-    let mut sets: Vec<(&str, Vec<FreeOutcome>, [f64; 5])> = vec![("cpu f32", cpu::evaluate::<f32>(&s, &idx), F32_BOUND)];
+    let r64 = s.evaluate_with(&idx, Precision::F64, None).unwrap();
+    let mut sets: Vec<(&str, Vec<FreeOutcome>, [f64; 5])> = vec![("cpu f32", s.evaluate_with(&idx, Precision::F32, None).unwrap(), F32_BOUND)];
     if let Some(ctx) = gpu_context() {
-        sets.push(("gpu f32", ctx.free_evaluate(&s, &idx, false).unwrap(), F32_BOUND));
+        sets.push(("gpu f32", s.evaluate_with(&idx, Precision::F32, Some(&ctx)).unwrap(), F32_BOUND));
         if ctx.f64 {
-            sets.push(("gpu f64", ctx.free_evaluate(&s, &idx, true).unwrap(), F64_BOUND));
+            sets.push(("gpu f64", s.evaluate_with(&idx, Precision::F64, Some(&ctx)).unwrap(), F64_BOUND));
         }
     }
     let counts = Status::ALL.map(|st| r64.iter().filter(|o| o.status == st).count());
@@ -107,15 +108,15 @@ fn gpu_and_f32_agree_with_the_f64_reference_on_100k_random_cases() {
         let mut worst = [0.0f64; 5];
         let mut checked = 0;
         for (i, (a, b)) in r64.iter().zip(out).enumerate() {
-            assert_eq!(a.status, b.status, "{name}: case {i} {:?}", s.values(i));
-            if a.status != Status::Ok || !well_conditioned(s.values(i)) {
+            assert_eq!(a.status, b.status, "{name}: case {i} {:?}", s.params(i).fixed);
+            if a.status != Status::Ok || !well_conditioned(s.params(i).fixed) {
                 continue;
             }
             checked += 1;
-            let e = errors(a, b, s.radius);
+            let e = errors(a, b, s.model.scene.base.radius);
             for k in 0..5 {
                 worst[k] = worst[k].max(e[k]);
-                assert!(e[k] <= bound[k], "{name}: case {i} {:?}: error {k} = {:e} > {:e}\n{a:?}\n{b:?}", s.values(i), e[k], bound[k]);
+                assert!(e[k] <= bound[k], "{name}: case {i} {:?}: error {k} = {:e} > {:e}\n{a:?}\n{b:?}", s.params(i).fixed, e[k], bound[k]);
             }
         }
         eprintln!("{name}: {checked} well-conditioned ok cases; worst l1 {:.2e} l2 {:.2e} twist {:.2e} R {:.2e} cost {:.2e}", worst[0], worst[1], worst[2], worst[3], worst[4]);
@@ -191,7 +192,7 @@ fn newton_solutions_satisfy_eq_9_10_14_and_stay_below_the_lock() {
 
 #[test]
 fn degenerate_and_locked_cases_get_a_status() {
-    let obj = FreeScene::from_str(PAPER, "p", "p").unwrap().objective;
+    let obj = FreeScene::parse(PAPER, "p", "p").unwrap().model.scene.objective;
     let ev = |a: f64, b: f64, g: f64, v: f64| free::evaluate::<f64>(&Fiber::from_deg(a), &Fiber::from_deg(b), Some(&Fiber::from_deg(g)), v, 5.0, 300.0, &obj).status;
     assert_eq!(ev(30.0, 30.0, -14.0, 1.3), Status::Degenerate); // sin(a - b) = 0
     assert_eq!(ev(0.0, 60.0, -14.0, 1.3), Status::Degenerate); // sgn(0)
@@ -206,10 +207,10 @@ fn degenerate_and_locked_cases_get_a_status() {
     assert!(o.cost.is_nan() && o.lambda1.is_nan());
 }
 
-fn run_paper(backend: softsweep::backend::BackendChoice, precision: softsweep::sim::Precision) -> (tempfile::TempDir, serde_json::Value) {
+fn run_paper(backend: softsweep::backend::BackendChoice, precision: softsweep::model::Precision) -> (tempfile::TempDir, serde_json::Value) {
     let dir = tempfile::tempdir().unwrap();
-    let opt = softsweep::app::RunOptions { backend, precision, out: Some(dir.path().to_path_buf()), ..Default::default() };
-    let rep = softsweep::app::run(Some(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/paper-free.toml"))), &opt).unwrap();
+    let opt = softsweep::sweep::Job { backend, precision, run: softsweep::sweep::RunOptions { out: Some(dir.path().to_path_buf()), quiet: true, ..Default::default() }, ..Default::default() };
+    let rep = softsweep::sweep::run_path(Some(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/paper-free.toml"))), &opt).unwrap();
     (dir, rep.summary)
 }
 
@@ -226,7 +227,7 @@ fn assert_table_ii(s: &serde_json::Value) {
 #[test]
 fn table_ii_on_the_cpu() {
     use softsweep::backend::BackendChoice::Cpu;
-    use softsweep::sim::Precision::*;
+    use softsweep::model::Precision::*;
     let (dir, s) = run_paper(Cpu, F64);
     assert_table_ii(&s);
     let counts = s["status_counts"].clone();
@@ -247,7 +248,7 @@ fn table_ii_on_the_cpu() {
 #[test]
 fn table_ii_on_the_gpu() {
     use softsweep::backend::BackendChoice::{Cpu, Gpu};
-    use softsweep::sim::Precision::*;
+    use softsweep::model::Precision::*;
     let Some(ctx) = gpu_context() else { return };
     let (_d, cpu) = run_paper(Cpu, F64);
     let mut precisions = vec![F32];
@@ -286,8 +287,8 @@ all = true
     )
     .unwrap();
     let out = dir.path().join("out");
-    let opt = softsweep::app::RunOptions { backend: softsweep::backend::BackendChoice::Cpu, precision: softsweep::sim::Precision::F64, out: Some(out.clone()), ..Default::default() };
-    let rep = softsweep::app::run(Some(&path), &opt).unwrap();
+    let opt = softsweep::sweep::Job { backend: softsweep::backend::BackendChoice::Cpu, precision: softsweep::model::Precision::F64, run: softsweep::sweep::RunOptions { out: Some(out.clone()), quiet: true, ..Default::default() }, ..Default::default() };
+    let rep = softsweep::sweep::run_path(Some(&path), &opt).unwrap();
     let res = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(res.lines().count(), 10);
     assert!(res.lines().next().unwrap().starts_with("case,i_alpha,i_beta,alpha,beta,gamma,volume,status,lambda1"));

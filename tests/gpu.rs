@@ -2,7 +2,7 @@
 //! (CI sets it to 1 and installs Mesa's lavapipe).
 
 mod common;
-use softsweep::backend::gpu::list_adapters;
+use softsweep::gpu::list_adapters;
 
 use common::{gpu_context as context, require_gpu};
 
@@ -37,8 +37,8 @@ fn devices_command_lists_adapters() {
 }
 
 mod rhs {
-    use softsweep::method::OdeSystem;
-    use softsweep::model::{FlowLaw, Robot, RobotParams};
+    use softsweep::ode::OdeSystem;
+    use softsweep::models::robot::{FlowLaw, Robot, RobotParams};
 
     fn params(flow: FlowLaw) -> RobotParams {
         RobotParams { flow, ..super::common::paper() }
@@ -64,7 +64,7 @@ mod rhs {
             let r64 = Robot::<f64, 3>::new(&p).on(&span);
             let r32 = Robot::<f32, 3>::new(&p).on(&span);
             let (gp, order, law) = r64.gpu_params();
-            let g32 = ctx.robot_rhs(&gp, 3, order, law, &states, false).unwrap();
+            let g32 = softsweep::models::robot::gpu::robot_rhs(&ctx, &gp, 3, order, law, &states, false).unwrap();
             let mut scale = 0.0f64;
             let mut worst32 = 0.0f64;
             let cpu64: Vec<f64> = states.chunks(3).flat_map(|x| r64.rhs(0.0, &[x[0], x[1], x[2]])).collect();
@@ -77,7 +77,7 @@ mod rhs {
             }
             assert!(worst32 <= 1e-5 * scale, "{flow:?}: GPU f32 vs CPU f32 {worst32:e} (scale {scale:e})");
             if ctx.f64 {
-                let g64 = ctx.robot_rhs(&gp, 3, order, law, &states, true).unwrap();
+                let g64 = softsweep::models::robot::gpu::robot_rhs(&ctx, &gp, 3, order, law, &states, true).unwrap();
                 let worst = g64.iter().zip(&cpu64).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 assert!(worst <= 1e-13 * scale, "{flow:?}: GPU f64 vs CPU f64 {worst:e}");
             }
@@ -86,10 +86,11 @@ mod rhs {
 }
 
 mod rk4_cases {
-    use softsweep::method::Method;
-    use softsweep::model::{FlowLaw, WaveKind, Waveform};
-    use softsweep::scene::Case;
-    use softsweep::sim::{run_case, Precision};
+    use softsweep::ode::Method;
+    use softsweep::models::robot::{FlowLaw, WaveKind, Waveform};
+    use softsweep::models::robot::Case;
+    use softsweep::model::Precision;
+    use softsweep::models::robot::sim::{run_case};
 
     /// Random cases over wide ranges (K over 4 decades, 20 kPa - 1 MPa, 0.2 - 5 s, square and
     /// trapezoid, sqrt and laminar laws), fixed cycles and steady-state mode.
@@ -132,7 +133,7 @@ mod rk4_cases {
         c.solver.method = Method::Rk4 { dt: c.robot.input.period / 8000.0 };
         c.solver.cycles = Some(3);
         let cpu = run_case(&c.robot, &c.events, &c.solver, Precision::F64);
-        let g = ctx.run_rk4(std::slice::from_ref(&c), true).unwrap();
+        let g = softsweep::models::robot::gpu::run_rk4(&ctx, std::slice::from_ref(&c), true).unwrap();
         assert_eq!(g[0].stats.steps, cpu.stats.steps);
         assert_eq!(g[0].status, cpu.status);
         assert!((g[0].j_vol - cpu.j_vol).abs() < 1e-12, "{} vs {}", g[0].j_vol, cpu.j_vol);
@@ -152,7 +153,7 @@ mod rk4_cases {
                 if f64_ && !ctx.f64 {
                     continue;
                 }
-                let gpu = ctx.run_rk4(&batch, f64_).unwrap();
+                let gpu = softsweep::models::robot::gpu::run_rk4(&ctx, &batch, f64_).unwrap();
                 for (c, g) in batch.iter().zip(&gpu) {
                     let cpu = run_case(&c.robot, &c.events, &c.solver, if f64_ { Precision::F64 } else { Precision::F32 });
                     assert_eq!(g.status, cpu.status, "{:?} {}: {} vs {}", shape, f64_, g.message, cpu.message);
@@ -235,36 +236,15 @@ mod cli {
 }
 
 #[test]
-fn free_uniform_matches_the_wgsl_struct() {
-    // Layout check without a device: naga parses the specialised shader; the Rust #[repr(C)]
-    // struct must have the WGSL struct's size and member offsets.
-    use softsweep::backend::gpu::{free_source, FreeUniform};
-    for f64_ in [false, true] {
-        let module = naga::front::wgsl::parse_str(&free_source(true, f64_)).unwrap_or_else(|e| panic!("{e}"));
-        let mut layouter = naga::proc::Layouter::default();
-        layouter.update(module.to_ctx()).unwrap();
-        let (h, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("FreeUniform")).expect("struct FreeUniform");
-        assert_eq!(layouter[h].size as usize, std::mem::size_of::<FreeUniform>());
-        let naga::TypeInner::Struct { members, .. } = &ty.inner else { panic!("not a struct") };
-        let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
-        assert_eq!(offsets, vec![0, 4, 8, 12, 16, 32, 48]);
-        let u = FreeUniform::default();
-        let base = &u as *const _ as usize;
-        let rust = [&u.base as *const _ as usize, &u.count as *const _ as usize, &u.mode as *const _ as usize, &u.pad as *const _ as usize, u.len.as_ptr() as usize, u.stride.as_ptr() as usize, u.off.as_ptr() as usize];
-        assert_eq!(rust.map(|p| (p - base) as u32).to_vec(), offsets);
-    }
-}
-
-#[test]
 fn a_lost_device_is_an_error_not_a_panic() {
     let Some(ctx) = context() else { return };
     ctx.destroy();
-    let mut c = softsweep::scene::Scene::default_scene().params(0).resolve();
+    let mut c = common::default_scene().params(0).resolve();
     c.solver.cycles = Some(1);
-    let e = ctx.run_rodas4(std::slice::from_ref(&c), false).unwrap_err();
+    let e = softsweep::models::robot::gpu::run_rodas4(&ctx, std::slice::from_ref(&c), false).unwrap_err();
     assert!(e.to_string().contains("lost") || e.to_string().contains("destroyed"), "{e}");
-    let fs = softsweep::scene::free::FreeScene::from_str(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
-    assert!(ctx.free_evaluate(&fs, &[0, 1], false).is_err());
+    let fs = softsweep::sweep::Sweep::<softsweep::models::free::FreeModel>::parse(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
+    assert!(fs.evaluate_with(&[0, 1], softsweep::model::Precision::F32, Some(&ctx)).is_err());
 }
 
 #[test]
@@ -292,9 +272,9 @@ fn default_scene_on_the_gpu_finds_the_cpu_optimum() {
 fn dispatches_are_timed_where_the_adapter_has_timestamps() {
     let Some(ctx) = context() else { return };
     assert_eq!(ctx.kernel_seconds().unwrap_or(0.0), 0.0);
-    let fs = softsweep::scene::free::FreeScene::from_str(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
+    let fs = softsweep::sweep::Sweep::<softsweep::models::free::FreeModel>::parse(include_str!("../sweeps/paper-free.toml"), "p", "p").unwrap();
     let idx: Vec<usize> = (0..100_000).collect();
-    ctx.free_evaluate(&fs, &idx, false).unwrap();
+    fs.evaluate_with(&idx, softsweep::model::Precision::F32, Some(&ctx)).unwrap();
     match ctx.kernel_seconds() {
         Some(k) => assert!(k > 0.0 && k < 60.0, "{k}"),
         None => eprintln!("adapter {} has no TIMESTAMP_QUERY: no kernel time", ctx.adapter),

@@ -7,10 +7,11 @@
 
 mod common;
 use common::{gpu_context, Rng};
-use softsweep::method::Method;
-use softsweep::model::{FlowLaw, WaveKind, Waveform};
-use softsweep::scene::Case;
-use softsweep::sim::{run_case, Outcome, Precision, Status};
+use softsweep::ode::Method;
+use softsweep::models::robot::{FlowLaw, WaveKind, Waveform};
+use softsweep::models::robot::Case;
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case, Outcome, Status};
 
 fn cases(n: usize, flow: FlowLaw, kind: WaveKind, seed: u64) -> Vec<Case> {
     cases_with(n, flow, kind, seed, Method::Rodas4 { rtol: 1e-9, atol: 1e-11 })
@@ -107,7 +108,7 @@ fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
     let mut missing = 0;
     for (kind, seed) in [(WaveKind::Square, 1), (WaveKind::Trapezoid, 2)] {
         let cs = cases(n, FlowLaw::Sqrt, kind, seed);
-        let gpu = ctx.run_rodas4(&cs, true).unwrap();
+        let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &cs, true).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         missing += cpu.iter().filter(|o| o.status == Status::EventMissing).count();
         let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
@@ -125,7 +126,7 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
     let n = count();
     for (kind, seed) in [(WaveKind::Square, 3), (WaveKind::Trapezoid, 4)] {
         let cs = cases(n, FlowLaw::Piecewise { p_t: 10.0 }, kind, seed);
-        let gpu = ctx.run_rodas4(&cs, false).unwrap();
+        let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &cs, false).unwrap();
         let cpu32: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
         let cpu64: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         // Against the CPU in f32 (same algorithm, same precision): statuses identical.
@@ -173,12 +174,12 @@ fn dopri5_kernel_matches_the_cpu_on_random_extreme_cases() {
     for (kind, seed) in [(WaveKind::Square, 5), (WaveKind::Trapezoid, 6)] {
         let cs = cases_with(n, FlowLaw::Piecewise { p_t: 100.0 }, kind, seed, Method::Dopri5 { rtol: 1e-9, atol: 1e-11 });
         if ctx.f64 {
-            let gpu = ctx.run_dopri5(&cs, true).unwrap();
+            let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, true).unwrap();
             let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
             let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
             eprintln!("dopri5 f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
         }
-        let gpu = ctx.run_dopri5(&cs, false).unwrap();
+        let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, false).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
         let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 64.0 * f32::EPSILON as f64 / 2.0);
         eprintln!("dopri5 f32 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");

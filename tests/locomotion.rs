@@ -2,20 +2,21 @@
 //! turn Act 2's volume change in the forward and reverse windows into strokes in mm.
 
 mod common;
-use softsweep::model::locomotion::{Extender, LocoStatus};
-use softsweep::scene::Scene;
-use softsweep::sim::{run_case, Precision};
+use softsweep::models::robot::locomotion::{Extender, LocoStatus};
+use common::Scene;
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case};
 
 fn paper_with(sets: &[&str]) -> Scene {
-    let mut s = Scene::default_scene();
+    let mut s = common::default_scene();
     let mut all = vec!["valves.area2=1.0986e-5".to_string(), "valves.area3=1.5488e-6".to_string()];
     all.extend(sets.iter().map(|s| s.to_string()));
     s.apply_overrides(&all).unwrap();
-    assert_eq!(s.case_count(), 1);
+    assert_eq!(s.count(), 1);
     s
 }
 
-fn outcome(s: &Scene) -> softsweep::sim::Outcome {
+fn outcome(s: &Scene) -> softsweep::models::robot::sim::Outcome {
     let c = s.params(0).resolve();
     run_case(&c.robot, &c.events, &c.solver, Precision::F64)
 }
@@ -121,11 +122,11 @@ fn locomotion_columns_only_where_the_scene_asks_and_bad_angles_are_refused() {
 #[test]
 fn gpu_locomotion_matches_the_cpu() {
     let Some(ctx) = common::gpu_context() else { return };
-    let mut s = Scene::default_scene();
+    let mut s = common::default_scene();
     s.apply_overrides(&["valves.area2=1.0986e-5".into()]).unwrap();
-    let idx: Vec<usize> = (0..s.case_count()).step_by(7).collect();
-    let cpu = softsweep::backend::evaluate_indices(&s, &idx, Precision::F64, None).unwrap();
-    let gpu = softsweep::backend::evaluate_indices(&s, &idx, Precision::F64, Some(&ctx)).unwrap();
+    let idx: Vec<usize> = (0..s.count()).step_by(7).collect();
+    let cpu = s.evaluate_with(&idx, Precision::F64, None).unwrap();
+    let gpu = s.evaluate_with(&idx, Precision::F64, Some(&ctx)).unwrap();
     for (i, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
         assert_eq!(c.status, g.status, "case {}", idx[i]);
         let (lc, lg) = (c.locomotion.unwrap(), g.locomotion.unwrap());

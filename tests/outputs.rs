@@ -66,6 +66,7 @@ fn summary_sidecar_snapshot() {
         ".device" => "[device]",
         ".threads" => "[threads]",
         ".scene.source" => "[path]",
+        ".evaluation_s" => "[elapsed]",
         ".version" => "[version]",
         ".work" => "[work]",
         ".best.j_vol" => insta::rounded_redaction(6),

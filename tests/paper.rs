@@ -3,17 +3,16 @@
 
 mod common;
 use common::*;
-use softsweep::app;
-use softsweep::scene::Scene;
-use softsweep::sim::{run_case, Precision, Status};
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case, Status};
 
 #[test]
 fn table_iv_valves_reproduce_the_events_and_objective() {
     // Through the default scene, with K2 and K3 set directly to Table IV.
-    let mut scene = Scene::default_scene();
+    let mut scene = common::default_scene();
     scene.apply_overrides(&["valves.k2=3.05e-7".into(), "valves.k3=4.30e-8".into()]).unwrap();
-    assert!(scene.axes.is_empty(), "--set pins the swept keys");
-    let c = scene.base.resolve();
+    assert!(scene.space.axes.is_empty(), "--set pins the swept keys");
+    let c = scene.model.base.resolve();
     let o = run_case(&c.robot, &c.events, &c.solver, Precision::F64);
     assert_eq!(o.status, Status::Ok, "{}", o.message);
     let expect = [(o.t_b, 0.0314), (o.t_c, 0.1312), (o.t_e, 1.0152), (o.t_f, 1.2057)];
@@ -31,7 +30,7 @@ fn table_iv_valves_reproduce_the_events_and_objective() {
 fn f32_and_every_method_agree_on_the_paper_case() {
     let p = paper();
     let jref = run_case(&p, &events(3), &solver(rodas(1e-10)), Precision::F64).j_vol;
-    for (m, tol) in [(dopri(1e-8), 1e-6), (rodas(1e-7), 1e-6), (softsweep::method::Method::Rk4 { dt: 5e-5 }, 1e-6)] {
+    for (m, tol) in [(dopri(1e-8), 1e-6), (rodas(1e-7), 1e-6), (softsweep::ode::Method::Rk4 { dt: 5e-5 }, 1e-6)] {
         let o = run_case(&p, &events(3), &solver(m), Precision::F64);
         assert!((o.j_vol - jref).abs() < tol, "{m:?}: {} vs {jref}", o.j_vol);
     }
@@ -40,16 +39,8 @@ fn f32_and_every_method_agree_on_the_paper_case() {
 #[test]
 fn default_sweep_optimum_lies_near_table_iv() {
     let dir = tempfile::tempdir().unwrap();
-    let rep = app::run(
-        None,
-        &app::RunOptions {
-            backend: softsweep::backend::BackendChoice::Cpu,
-            precision: Precision::F64,
-            out: Some(dir.path().to_path_buf()),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let job = softsweep::sweep::Job { run: softsweep::sweep::RunOptions { out: Some(dir.path().to_path_buf()), quiet: true, ..Default::default() }, ..Default::default() };
+    let rep = softsweep::sweep::run_path(None, &job).unwrap();
     let s = &rep.summary;
     assert_eq!(s["cases"], 13924);
     let best = &s["best"];

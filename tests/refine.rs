@@ -2,23 +2,23 @@
 //! far fewer evaluations than the fine grid.
 
 mod common;
-use softsweep::refine::{refine, RefineOptions};
-use softsweep::scene::Scene;
-use softsweep::sim::Precision;
+use softsweep::studies::refine::{refine, RefineOptions};
+use common::Scene;
+use softsweep::model::Precision;
 
 /// The paper's scene with its own sweep replaced by `axes`.
 fn paper_with_axes(axes: &str) -> Scene {
     let text = include_str!("../sweeps/paper-valves.toml");
     let cut = text.find("[[sweep.axes]]").unwrap();
-    Scene::from_str(&format!("{}{axes}", &text[..cut]), "grid.toml", "grid").unwrap()
+    Scene::parse(&format!("{}{axes}", &text[..cut]), "grid.toml", "grid").unwrap()
 }
 
 fn full_argmax(s: &Scene, metric: &str) -> (usize, f64) {
-    let all: Vec<usize> = (0..s.case_count()).collect();
-    let out = softsweep::backend::evaluate_indices(s, &all, Precision::F64, None).unwrap();
+    let all: Vec<usize> = (0..s.count()).collect();
+    let out = s.evaluate_with(&all, Precision::F64, None).unwrap();
     let mut best = (0, f64::NEG_INFINITY);
     for (i, o) in out.iter().enumerate() {
-        let v = softsweep::output::heatmap::metric(o, metric);
+        let v = softsweep::model::Model::metric(&s.model, o, metric);
         if v > best.1 {
             best = (i, v);
         }
@@ -27,7 +27,7 @@ fn full_argmax(s: &Scene, metric: &str) -> (usize, f64) {
 }
 
 fn opts(metric: &str) -> RefineOptions {
-    RefineOptions { coarse: 9, keep: 4, metric: metric.into() }
+    RefineOptions { coarse: 9, keep: 4, metric: Some(metric.into()), minimize: None }
 }
 
 #[test]
@@ -37,11 +37,11 @@ fn refinement_finds_the_fine_grid_optimum_with_fewer_evaluations() {
         "[[sweep.axes]]\nkey = \"valves.area2\"\nstart = 5e-7\nstop = 2e-5\nstep = 5e-7\n\
          [[sweep.axes]]\nkey = \"valves.area3\"\nstart = 5e-7\nstop = 2e-5\nstep = 5e-7\n",
     );
-    assert_eq!(s.case_count(), 1600);
+    assert_eq!(s.count(), 1600);
     for metric in ["j_vol", "locomotion_mm"] {
         let (fine, fine_best) = full_argmax(&s, metric);
-        let r = refine(&s, &opts(metric), Precision::F64, None).unwrap();
-        let (a, b) = (s.indices(fine), s.indices(r.best_case));
+        let r = refine(&s, &opts(metric), &common::cpu(Precision::F64)).unwrap();
+        let (a, b) = (s.space.indices(fine), s.space.indices(r.best_case));
         let cheb = a.iter().zip(&b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
         assert!(cheb <= 1, "{metric}: refined case {} ({b:?}, {}) vs fine-grid optimum {fine} ({a:?}, {fine_best})", r.best_case, r.best);
         assert!(r.best <= fine_best && r.best >= fine_best - 1e-3 * fine_best.abs(), "{metric}: {} vs {fine_best}", r.best);
@@ -58,7 +58,7 @@ fn one_and_three_axes_and_small_grids() {
     // 1-D: 30 values of A3 at Table IV's A2.
     let s = paper_with_axes("[[sweep.axes]]\nkey = \"valves.area3\"\nstart = 5e-7\nstop = 1.5e-5\nstep = 5e-7\n");
     let (fine, _) = full_argmax(&s, "j_vol");
-    let r = refine(&s, &opts("j_vol"), Precision::F64, None).unwrap();
+    let r = refine(&s, &opts("j_vol"), &common::cpu(Precision::F64)).unwrap();
     assert!(fine.abs_diff(r.best_case) <= 1, "{} vs {fine}", r.best_case);
     assert!(r.evaluations < 30);
     // 3-D: A2 x A3 x amplitude.
@@ -68,13 +68,13 @@ fn one_and_three_axes_and_small_grids() {
          [[sweep.axes]]\nkey = \"input.amplitude\"\nvalues = [70.0, 83.0, 96.0]\n",
     );
     let (fine, _) = full_argmax(&s, "j_vol");
-    let r = refine(&s, &RefineOptions { coarse: 3, keep: 2, metric: "j_vol".into() }, Precision::F64, None).unwrap();
-    let cheb = s.indices(fine).iter().zip(s.indices(r.best_case)).map(|(x, y)| x.abs_diff(y)).max().unwrap();
+    let r = refine(&s, &RefineOptions { coarse: 3, keep: 2, metric: Some("j_vol".into()), minimize: None }, &common::cpu(Precision::F64)).unwrap();
+    let cheb = s.space.indices(fine).iter().zip(s.space.indices(r.best_case)).map(|(x, y)| x.abs_diff(y)).max().unwrap();
     assert!(cheb <= 1, "{} vs {fine}", r.best_case);
-    assert!(r.evaluations < s.case_count());
+    assert!(r.evaluations < s.count());
     // A grid smaller than the coarse grid is simply evaluated whole.
     let s = paper_with_axes("[[sweep.axes]]\nkey = \"valves.area3\"\nvalues = [1e-6, 2e-6, 3e-6]\n");
-    let r = refine(&s, &opts("j_vol"), Precision::F64, None).unwrap();
+    let r = refine(&s, &opts("j_vol"), &common::cpu(Precision::F64)).unwrap();
     assert_eq!((r.evaluations, r.best_case), (3, full_argmax(&s, "j_vol").0));
 }
 
@@ -109,8 +109,8 @@ fn refinement_on_the_gpu_finds_the_cpu_optimum() {
         "[[sweep.axes]]\nkey = \"valves.area2\"\nstart = 8e-6\nstop = 1.8e-5\nstep = 5e-7\n\
          [[sweep.axes]]\nkey = \"valves.area3\"\nstart = 5e-7\nstop = 5e-6\nstep = 5e-7\n",
     );
-    let c = refine(&s, &opts("j_vol"), Precision::F64, None).unwrap();
-    let g = refine(&s, &opts("j_vol"), Precision::F64, Some(&ctx)).unwrap();
+    let c = refine(&s, &opts("j_vol"), &common::cpu(Precision::F64)).unwrap();
+    let g = refine(&s, &opts("j_vol"), &softsweep::backend::Backend { gpu: Some(ctx), precision: Precision::F64, note: None }).unwrap();
     assert_eq!(c.best_case, g.best_case);
     assert!((c.best - g.best).abs() < 1e-7, "{} vs {}", c.best, g.best);
 }

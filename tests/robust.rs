@@ -3,12 +3,12 @@
 //! agrees with the linearisation from the measured sensitivities; draws are reproducible.
 
 mod common;
-use softsweep::robust::{study, Distribution, RobustOptions};
-use softsweep::scene::Scene;
-use softsweep::sim::Precision;
+use softsweep::studies::robust::{study, Distribution, RobustOptions};
+use common::Scene;
+use softsweep::model::Precision;
 
-fn paper_case() -> softsweep::scene::Case {
-    Scene::default_scene().base.resolve()
+fn paper_case() -> softsweep::models::robot::Case {
+    common::default_scene().model.base.resolve()
 }
 
 fn opts(tol: f64, dist: Distribution, seed: u64, valves: Vec<usize>) -> RobustOptions {
@@ -17,7 +17,7 @@ fn opts(tol: f64, dist: Distribution, seed: u64, valves: Vec<usize>) -> RobustOp
 
 #[test]
 fn zero_tolerance_collapses_to_the_nominal_value() {
-    let r = study(&paper_case(), &opts(0.0, Distribution::Uniform, 1, vec![]), Precision::F64, None).unwrap();
+    let r = study(&paper_case(), &opts(0.0, Distribution::Uniform, 1, vec![]), &common::cpu(Precision::F64)).unwrap();
     assert_eq!(r.j_vol.n, 200);
     assert_eq!((r.j_vol.min, r.j_vol.max, r.j_vol.p5, r.j_vol.p95), (r.nominal, r.nominal, r.nominal, r.nominal));
     assert_eq!(r.j_vol.std, 0.0);
@@ -26,7 +26,7 @@ fn zero_tolerance_collapses_to_the_nominal_value() {
 #[test]
 fn two_percent_valve_error_spreads_j_as_the_sensitivities_predict() {
     let c = paper_case();
-    let r = study(&c, &opts(0.02, Distribution::Uniform, 7, vec![]), Precision::F64, None).unwrap();
+    let r = study(&c, &opts(0.02, Distribution::Uniform, 7, vec![]), &common::cpu(Precision::F64)).unwrap();
     assert_eq!(r.status_counts.get("ok"), Some(&200), "{:?}", r.status_counts);
     assert!((r.nominal - 0.15131).abs() < 1e-4, "Table IV design J {}", r.nominal);
     // Linearisation: d uniform in [-tol, tol] has sd tol / sqrt(3); J ~ J0 + sum s_i d_i.
@@ -39,12 +39,12 @@ fn two_percent_valve_error_spreads_j_as_the_sensitivities_predict() {
     assert_eq!(l.n, 200);
     assert!(l.p5 < l0 && l0 < l.p95 && l.std > 0.0, "{l0} {l:?}");
     // Reproducible: the same seed gives the same draws; another seed others.
-    let again = study(&c, &opts(0.02, Distribution::Uniform, 7, vec![]), Precision::F64, None).unwrap();
+    let again = study(&c, &opts(0.02, Distribution::Uniform, 7, vec![]), &common::cpu(Precision::F64)).unwrap();
     assert_eq!(again.j_vol, r.j_vol);
-    let other = study(&c, &opts(0.02, Distribution::Uniform, 8, vec![]), Precision::F64, None).unwrap();
+    let other = study(&c, &opts(0.02, Distribution::Uniform, 8, vec![]), &common::cpu(Precision::F64)).unwrap();
     assert_ne!(other.j_vol.mean, r.j_vol.mean);
     // Only valve 2 perturbed, normally distributed: sd tol |s_2|.
-    let v2 = study(&c, &opts(0.02, Distribution::Normal, 3, vec![1]), Precision::F64, None).unwrap();
+    let v2 = study(&c, &opts(0.02, Distribution::Normal, 3, vec![1]), &common::cpu(Precision::F64)).unwrap();
     let lin2 = 0.02 * r.sensitivity[1].abs();
     assert!((v2.j_vol.std / lin2 - 1.0).abs() < 0.25, "std {} vs {lin2}", v2.j_vol.std);
     assert!(v2.draws.iter().all(|(d, _)| d[0] == 0.0 && d[2] == 0.0 && d[1] != 0.0));
@@ -75,20 +75,20 @@ fn patch() -> Scene {
     let cut = text.find("[[sweep.axes]]").unwrap();
     let axes = "[[sweep.axes]]\nkey = \"valves.area2\"\nstart = 1.1e-5\nstop = 1.35e-5\nstep = 5e-7\n\
                 [[sweep.axes]]\nkey = \"valves.area3\"\nstart = 1e-6\nstop = 3e-6\nstep = 5e-7\n";
-    let s = Scene::from_str(&format!("{}{axes}", &text[..cut]), "patch.toml", "patch").unwrap();
-    assert_eq!(s.case_count(), 30);
+    let s = Scene::parse(&format!("{}{axes}", &text[..cut]), "patch.toml", "patch").unwrap();
+    assert_eq!(s.count(), 30);
     s
 }
 
-fn rank_opts(top: usize) -> softsweep::robust::RankOptions {
-    softsweep::robust::RankOptions { top, quantile: 0.05, max_candidates: 30 }
+fn rank_opts(top: usize) -> softsweep::studies::robust::RankOptions {
+    softsweep::studies::robust::RankOptions { top, quantile: 0.05, max_candidates: 30 }
 }
 
 #[test]
 fn zero_tolerance_ranks_by_the_nominal_objective() {
     let s = patch();
     let o = RobustOptions { tolerance: 0.0, draws: 8, distribution: Distribution::Uniform, seed: 1, valves: vec![] };
-    let r = softsweep::robust::rank(&s, &o, &rank_opts(5), Precision::F64, None).unwrap();
+    let r = softsweep::studies::robust::rank(&s, &o, &rank_opts(5), &common::cpu(Precision::F64)).unwrap();
     // Every score is the nominal J; no undrawn design beats the best, so only the top 5 are drawn.
     assert!(r.complete);
     assert_eq!(r.designs.len(), 5);
@@ -103,13 +103,13 @@ fn zero_tolerance_ranks_by_the_nominal_objective() {
 fn robust_ranking_uses_common_draws_and_covers_every_design_that_could_win() {
     let s = patch();
     let o = RobustOptions { tolerance: 0.2, draws: 40, distribution: Distribution::Uniform, seed: 5, valves: vec![] };
-    let r = softsweep::robust::rank(&s, &o, &rank_opts(2), Precision::F64, None).unwrap();
+    let r = softsweep::studies::robust::rank(&s, &o, &rank_opts(2), &common::cpu(Precision::F64)).unwrap();
     let best = r.designs[0].score.unwrap();
     assert!(r.designs.windows(2).all(|w| w[0].score.unwrap_or(f64::NEG_INFINITY) >= w[1].score.unwrap_or(f64::NEG_INFINITY)));
     // Complete: every design whose nominal J_vol exceeds the best score was drawn.
     assert!(r.complete);
     let all: Vec<usize> = (0..30).collect();
-    let nominal = softsweep::backend::evaluate_indices(&s, &all, Precision::F64, None).unwrap();
+    let nominal = s.evaluate_with(&all, Precision::F64, None).unwrap();
     for (i, n) in nominal.iter().enumerate() {
         if n.j_vol > best {
             assert!(r.designs.iter().any(|d| d.case == i), "case {i} (J {}) above the best score {best} was not drawn", n.j_vol);
@@ -118,17 +118,17 @@ fn robust_ranking_uses_common_draws_and_covers_every_design_that_could_win() {
     assert!(r.designs.len() > 2, "20 % errors spread J beyond the top two");
     // A design's score is the p5 of `study` on that design with the same draws.
     for d in r.designs.iter().take(3) {
-        let st = study(&s.params(d.case).resolve(), &o, Precision::F64, None).unwrap();
+        let st = study(&s.params(d.case).resolve(), &o, &common::cpu(Precision::F64)).unwrap();
         assert_eq!(st.nominal, d.nominal);
         let failed = o.draws - st.j_vol.n;
-        assert_eq!(softsweep::robust::quantile_with_failures(&st.draws.iter().filter(|(_, x)| x.status.has_objective()).map(|(_, x)| x.j_vol).collect::<Vec<_>>(), failed, 0.05), d.score);
+        assert_eq!(softsweep::studies::robust::quantile_with_failures(&st.draws.iter().filter(|(_, x)| x.status.has_objective()).map(|(_, x)| x.j_vol).collect::<Vec<_>>(), failed, 0.05), d.score);
         assert_eq!(st.j_vol, d.j_vol);
     }
 }
 
 #[test]
 fn quantiles_count_failed_draws_as_worst() {
-    use softsweep::robust::quantile_with_failures as q;
+    use softsweep::studies::robust::quantile_with_failures as q;
     let v = [3.0, 1.0, 2.0, 4.0];
     assert_eq!(q(&v, 0, 0.25), Some(1.0));
     assert_eq!(q(&v, 0, 0.5), Some(2.0));
@@ -168,8 +168,8 @@ fn robust_study_on_the_gpu_matches_the_cpu() {
     let Some(ctx) = common::gpu_context() else { return };
     let o = opts(0.02, Distribution::Uniform, 11, vec![]);
     let o = RobustOptions { draws: 24, ..o };
-    let c = study(&paper_case(), &o, Precision::F64, None).unwrap();
-    let g = study(&paper_case(), &o, Precision::F64, Some(&ctx)).unwrap();
+    let c = study(&paper_case(), &o, &common::cpu(Precision::F64)).unwrap();
+    let g = study(&paper_case(), &o, &softsweep::backend::Backend { gpu: Some(ctx), precision: Precision::F64, note: None }).unwrap();
     assert_eq!(c.status_counts, g.status_counts);
     assert!((c.j_vol.mean - g.j_vol.mean).abs() < 1e-7 && (c.j_vol.p5 - g.j_vol.p5).abs() < 1e-7, "{:?} vs {:?}", c.j_vol, g.j_vol);
     for (a, b) in c.sensitivity.iter().zip(&g.sensitivity) {

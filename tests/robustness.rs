@@ -4,8 +4,9 @@
 mod common;
 use common::*;
 use proptest::prelude::*;
-use softsweep::model::{WaveKind, Waveform};
-use softsweep::sim::{run_case, Precision};
+use softsweep::models::robot::{WaveKind, Waveform};
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case};
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
@@ -19,7 +20,7 @@ proptest! {
         p.k[2] = 10f64.powf(lk3);
         p.input = Waveform { kind: WaveKind::Square, low: 0.0, high: amp, period: 10f64.powf(lper), duty: 0.5, rise: 0.0 };
         let m = match method {
-            0 => softsweep::method::Method::Rodas4 { rtol: 1e-6, atol: 1e-8 },
+            0 => softsweep::ode::Method::Rodas4 { rtol: 1e-6, atol: 1e-8 },
             1 => rodas(1e-6),
             _ => dopri(1e-6),
         };

@@ -3,21 +3,21 @@
 
 mod common;
 use softsweep::error::SceneError;
-use softsweep::scene::Scene;
+use common::Scene;
 use std::process::Command;
 
 static GOOD: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::small_scene("small", ""));
 
 fn parse(text: &str) -> Result<Scene, SceneError> {
-    Scene::from_str(text, "test.toml", "test")
+    Scene::parse(text, "test.toml", "test")
 }
 
 #[test]
 fn the_good_scene_parses() {
     let s = parse(&GOOD).unwrap();
-    assert_eq!(s.case_count(), 6);
-    assert_eq!(s.values(1), vec![1.0e-5, 2e-6]);
-    assert_eq!(s.values(3), vec![1.2e-5, 1e-6]);
+    assert_eq!(s.count(), 6);
+    assert_eq!(s.space.values(1), vec![1.0e-5, 2e-6]);
+    assert_eq!(s.space.values(3), vec![1.2e-5, 1e-6]);
 }
 
 fn expect_parse(text: &str, line: usize, what: &str) {
@@ -62,7 +62,7 @@ fn unknown_key_is_an_error_with_its_line() {
 fn input_frequency_is_the_reciprocal_period_in_the_file_on_an_axis_and_in_set() {
     // In the file: frequency instead of period.
     let s = parse(&GOOD.replace("period = 2.0", "frequency = 0.25")).unwrap();
-    assert_eq!(s.base.period, 4.0);
+    assert_eq!(s.model.base.period, 4.0);
     expect_invalid(&GOOD.replace("period = 2.0", "period = 2.0\nfrequency = 0.5"), "input", "not both");
     expect_invalid(&GOOD.replace("period = 2.0", ""), "input", "missing `period`");
     expect_invalid(&GOOD.replace("period = 2.0", "frequency = 0"), "input.frequency", "positive");
@@ -71,20 +71,20 @@ fn input_frequency_is_the_reciprocal_period_in_the_file_on_an_axis_and_in_set() 
     let axis = "[[sweep.axes]]\nkey = \"input.frequency\"\nvalues = [0.5, 1.0, 4.0]\n";
     let t = format!("{}\n{axis}", *GOOD);
     let s = parse(&t).unwrap();
-    assert_eq!(s.case_count(), 18);
+    assert_eq!(s.count(), 18);
     let periods: Vec<f64> = (0..18).map(|i| s.params(i).period).collect();
     for p in [2.0, 1.0, 0.25] {
         assert_eq!(periods.iter().filter(|&&x| x == p).count(), 6, "{periods:?}");
     }
-    assert_eq!(s.unit_of(&s.axes.last().unwrap().key), "Hz");
+    assert_eq!(softsweep::model::Model::unit(&s.model, s.space.axes.last().unwrap().key), "Hz");
     // A frequency axis and a period axis set the same quantity.
     let t = format!("{}\n{axis}[[sweep.axes]]\nkey = \"input.period\"\nvalues = [1.0]\n", *GOOD);
     assert!(parse(&t).is_err());
     // --set input.frequency pins the frequency axis; zero is refused naming the period.
     let mut s = parse(&format!("{}\n{axis}", *GOOD)).unwrap();
     s.apply_overrides(&["input.frequency=8".into()]).unwrap();
-    assert_eq!(s.case_count(), 6);
-    assert_eq!(s.base.period, 0.125);
+    assert_eq!(s.count(), 6);
+    assert_eq!(s.model.base.period, 0.125);
     let e = s.apply_overrides(&["input.frequency=0".into()]).unwrap_err().to_string();
     assert!(e.contains("input.period"), "{e}");
 }
@@ -171,7 +171,7 @@ fn cli_errors_write_nothing_and_exit_nonzero() {
 
 mod axes {
     use proptest::prelude::*;
-    use softsweep::scene::schema::AxisSpec;
+    use softsweep::scene::AxisSpec;
     use softsweep::scene::{axis_len, axis_values};
 
     fn spec(start: f64, stop: f64, step: Option<f64>, count: Option<u64>, log: bool) -> AxisSpec {

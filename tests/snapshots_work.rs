@@ -3,8 +3,9 @@
 
 mod common;
 use common::*;
-use softsweep::method::Method;
-use softsweep::sim::{run_case, Precision};
+use softsweep::ode::Method;
+use softsweep::model::Precision;
+use softsweep::models::robot::sim::{run_case};
 
 #[test]
 fn paper_case_work_counts() {

@@ -48,7 +48,7 @@ fn same_outputs(a: &Path, b: &Path) {
         if f == "summary.json" {
             let strip = |t: &[u8]| {
                 let mut v: serde_json::Value = serde_json::from_slice(t).unwrap();
-                for k in ["elapsed_s", "cases_per_s"] {
+                for k in ["elapsed_s", "evaluation_s", "cases_per_s"] {
                     v.as_object_mut().unwrap().remove(k);
                 }
                 v
@@ -105,6 +105,7 @@ fn the_merge_of_three_shards_is_the_single_run() {
     assert_eq!(run(&["run", s, "--chunk", "16", "--out", whole.to_str().unwrap(), "-q"]).0, 0);
     let parts: Vec<String> = (0..3).map(|k| dir.path().join(format!("part{k}")).to_str().unwrap().to_string()).collect();
     for (k, p) in parts.iter().enumerate() {
+        let k = k + 1;
         let (code, stdout, err) = run(&["run", s, "--chunk", "16", "--shard", &format!("{k}/3"), "--out", p, "-q"]);
         assert_eq!(code, 0, "{err}");
         assert!(stdout.contains(&format!("shard {k}/3")), "{stdout}");
@@ -124,7 +125,7 @@ fn the_merge_of_three_shards_is_the_single_run() {
     assert!(err.contains("overlap") && err.contains("cases 0-15"), "{err}");
     let (code, _, err) = run(&["merge", &parts[0], &parts[2], "--out", dir.path().join("y").to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(err.contains("incomplete") && err.contains("cases 16-31"), "{err}");
+    assert!(err.contains("incomplete") && err.contains("cases 66-132"), "{err}");
     let other = dir.path().join("other.toml");
     std::fs::write(&other, scene_text("s", "").replace("rtol = 1e-10", "rtol = 1e-9")).unwrap();
     let p1 = dir.path().join("other1");
@@ -152,20 +153,20 @@ fn resume_refuses_chunks_of_another_run() {
     let before = std::fs::read(out.join("results.csv")).unwrap();
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--set", "input.period=3", "--out", o, "-q"]);
     assert_eq!(code, 2);
-    assert!(err.contains("--resume") && err.contains("another run") && err.contains("c-00000000.csv"), "{err}");
+    assert!(err.contains("--resume") && err.contains("another run") && err.contains("c-0000000000000.csv"), "{err}");
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before, "a refused resume leaves the results alone");
     // The same run resumes from its chunks (all finished: nothing evaluated again).
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--out", o, "-q"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), before);
     // Temporary files of a writer killed while finishing are removed.
-    std::fs::write(out.join(".heatmap-j_vol.png.tmp-999999"), b"partial").unwrap();
+    std::fs::write(out.join(".heatmap-j_vol.png.softsweep-tmp-999999"), b"partial").unwrap();
     assert_eq!(run(&["run", s, "--chunk", "50", "--resume", "--keep-chunks", "--out", o, "-q"]).0, 0);
-    assert!(!out.join(".heatmap-j_vol.png.tmp-999999").exists());
+    assert!(!out.join(".heatmap-j_vol.png.softsweep-tmp-999999").exists());
     // A damaged chunk is evaluated again, not trusted.
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--keep-chunks", "--out", o, "-q"]);
     assert_eq!(code, 0, "{err}");
-    let c = out.join("chunks").join("c-00000001.csv");
+    let c = out.join("chunks").join("c-0000000000050.csv");
     let text = std::fs::read_to_string(&c).unwrap();
     std::fs::write(&c, &text[..text.len() / 2]).unwrap();
     let (code, _, err) = run(&["run", s, "--chunk", "50", "--resume", "--out", o, "-q"]);

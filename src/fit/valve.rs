@@ -37,8 +37,8 @@ impl Default for ValveFitOptions {
             filter_hz: None,
             trim: 1.0 / 3.0,
             window: 5,
-            cd: crate::model::constants::CD,
-            rho: crate::model::constants::RHO_WATER,
+            cd: crate::models::robot::constants::CD,
+            rho: crate::models::robot::constants::RHO_WATER,
         }
     }
 }
@@ -225,7 +225,7 @@ pub fn fit(t: &Table, opt: &ValveFitOptions) -> Result<ValveFit, Error> {
     let k = sq / sqs;
     let rss: f64 = used.iter().map(|&i| (q[i] - k * dp[i].signum() * dp[i].abs().sqrt()).powi(2)).sum();
     let relative_rms = (rss / qq.max(f64::MIN_POSITIVE)).sqrt();
-    Ok(ValveFit { k, area: crate::model::constants::area_from_k(k, opt.cd, opt.rho), relative_rms, samples: used.len(), strokes: strokes.len() })
+    Ok(ValveFit { k, area: crate::models::robot::constants::area_from_k(k, opt.cd, opt.rho), relative_rms, samples: used.len(), strokes: strokes.len() })
 }
 
 #[cfg(test)]

@@ -5,6 +5,15 @@ use crate::error::Error;
 use std::io::Write;
 use std::path::Path;
 
+/// What marks a temporary file of [`write_atomic`]: `.<name>.softsweep-tmp-<pid>`. Only files
+/// with this mark are ever removed as leftovers of a killed writer.
+pub const TEMP_MARK: &str = ".softsweep-tmp-";
+
+/// Whether a file name is one of [`write_atomic`]'s temporaries.
+pub fn is_temporary(name: &str) -> bool {
+    name.starts_with('.') && name.contains(TEMP_MARK)
+}
+
 /// Write `value` as pretty JSON with a final newline, atomically.
 pub fn write_json_atomic<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), Error> {
     write_atomic(path, |w| {
@@ -17,7 +26,7 @@ pub fn write_json_atomic<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), Error> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = dir.join(format!(".{name}{TEMP_MARK}{}", std::process::id()));
     let oe = |source| Error::Output { path: path.to_path_buf(), source };
     let res = (|| -> std::io::Result<()> {
         let f = std::fs::File::create(&tmp)?;

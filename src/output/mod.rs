@@ -1,14 +1,12 @@
-//! Outputs: results.csv (one row per case), summary.json (the sidecar) and trajectory.csv.
-//! Every file is written to a temporary name in its folder, flushed, fsynced and renamed, so
-//! it appears complete or not at all.
+//! Writers that see columns, not models: typed table cells and their CSV and JSON forms
+//! ([`table`]), heatmap matrices and figures ([`heatmap`], [`plot`]), and atomic publication
+//! ([`atomic`]): every file is written to a temporary name in its folder, flushed, fsynced and
+//! renamed, so it appears complete or not at all.
 
 pub mod atomic;
-pub mod bench;
-pub mod free;
 pub mod heatmap;
 pub mod plot;
-pub mod results;
-pub mod summary;
+pub mod table;
 
 /// Format a number for CSV: shortest round-trip text, exponent form for very small or large
 /// magnitudes; NaN as `NaN`.
@@ -27,4 +25,13 @@ pub fn fmt_f64(v: f64) -> String {
 /// An optional number: empty when absent.
 pub fn fmt_opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()
+}
+
+/// A number as JSON: null when not finite (JSON has no NaN or infinity).
+pub fn json_num(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        serde_json::json!(v)
+    } else {
+        serde_json::Value::Null
+    }
 }

@@ -1,7 +1,7 @@
 #![allow(dead_code)]
-use softsweep::method::Method;
-use softsweep::model::{FlowLaw, RobotParams, WaveKind, Waveform};
-use softsweep::sim::{EventSpec, SolverSettings};
+use softsweep::ode::Method;
+use softsweep::models::robot::{FlowLaw, RobotParams, WaveKind, Waveform};
+use softsweep::models::robot::sim::{EventSpec, SolverSettings};
 
 pub const VREF: f64 = std::f64::consts::PI * 0.005 * 0.005 * 0.3;
 
@@ -94,8 +94,8 @@ pub fn require_gpu() -> bool {
 
 /// The GPU context, or None (skip, said on stderr) when there is no adapter and
 /// SOFTSWEEP_REQUIRE_GPU is unset.
-pub fn gpu_context() -> Option<softsweep::backend::gpu::GpuContext> {
-    match softsweep::backend::gpu::GpuContext::new() {
+pub fn gpu_context() -> Option<softsweep::gpu::GpuContext> {
+    match softsweep::gpu::GpuContext::new() {
         Ok(c) => Some(c),
         Err(e) => {
             assert!(!require_gpu(), "SOFTSWEEP_REQUIRE_GPU=1 but: {e}");
@@ -109,7 +109,7 @@ pub fn gpu_context() -> Option<softsweep::backend::gpu::GpuContext> {
 pub struct Rng(pub u64);
 impl Rng {
     pub fn next(&mut self) -> f64 {
-        let mut g = softsweep::robust::SplitMix(self.0);
+        let mut g = softsweep::studies::robust::SplitMix(self.0);
         let x = g.next_f64();
         self.0 = g.0;
         x
@@ -117,4 +117,22 @@ impl Rng {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
     }
+}
+
+/// A robot scene.
+pub type Scene = softsweep::sweep::Sweep<softsweep::models::robot::RobotModel>;
+
+/// The embedded default scene (the paper's valve sweep).
+pub fn default_scene() -> Scene {
+    Scene::load(None, "tests").expect("the embedded default scene is valid")
+}
+
+/// The CPU backend in `p`.
+pub fn cpu(p: softsweep::model::Precision) -> softsweep::backend::Backend {
+    softsweep::backend::Backend::cpu(p)
+}
+
+/// The GPU backend in `p` on `ctx`'s adapter (a context of its own).
+pub fn gpu(p: softsweep::model::Precision) -> softsweep::backend::Backend {
+    softsweep::backend::Backend { gpu: Some(softsweep::gpu::GpuContext::new().expect("a GPU adapter")), precision: p, note: None }
 }

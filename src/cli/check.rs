@@ -1,0 +1,34 @@
+//! `softsweep check`.
+
+use super::{with_scene, SceneVisit};
+use crate::error::Error;
+use crate::model::Model;
+use crate::sweep::Sweep;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Scene file (default: the embedded sweeps/paper-valves.toml).
+    scene: Option<PathBuf>,
+}
+
+impl SceneVisit for Args {
+    type Out = ();
+    fn visit<M: Model>(self, sw: Sweep<M>) -> Result<(), Error> {
+        println!("{}: {}, {} cases", sw.env.source, sw.model.describe(), sw.count());
+        for a in &sw.space.axes {
+            let (lo, hi) = a.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+            println!("  axis {} ({}, {}): {} values in [{lo}, {hi}]", a.name, sw.model.canonical(a.key), sw.model.unit(a.key), a.values.len());
+        }
+        for l in sw.model.describe_more() {
+            println!("  {l}");
+        }
+        Ok(())
+    }
+}
+
+/// Run the command.
+pub fn run(a: Args) -> Result<(), Error> {
+    let path = a.scene.clone();
+    with_scene(path.as_deref(), a)
+}

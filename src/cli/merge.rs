@@ -1,0 +1,24 @@
+//! `softsweep merge`.
+
+use crate::error::Error;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Part folders.
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// Output folder (default: out/<scene name>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Run the command.
+pub fn run(a: Args) -> Result<(), Error> {
+    let rep = crate::sweep::merge(&a.parts, a.out.as_deref())?;
+    let s = &rep.summary;
+    println!("softsweep merge: {} parts, {} cases -> {}", a.parts.len(), s["cases"], rep.dir.display());
+    println!("status: {}", s["status_counts"]);
+    println!("best: {}", s["best"]);
+    Ok(())
+}

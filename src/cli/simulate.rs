@@ -1,0 +1,56 @@
+//! `softsweep simulate` (robot scenes).
+
+use crate::error::{Error, SceneError};
+use crate::model::{Model, Precision};
+use crate::models::robot::{trajectory, RobotModel};
+use crate::sweep::Sweep;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Scene file (default: the embedded sweeps/paper-valves.toml).
+    scene: Option<PathBuf>,
+    /// Override a scalar: key=value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Take the values of this flat case index of the scene's sweep.
+    #[arg(long)]
+    case: Option<usize>,
+    /// Output folder (default: out/<scene name>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Samples per cycle.
+    #[arg(long, default_value_t = 2000)]
+    samples: usize,
+    /// Write every cycle from rest instead of the evaluated steady cycle.
+    #[arg(long)]
+    all_cycles: bool,
+    /// Precision.
+    #[arg(long, value_enum, default_value = "f64")]
+    precision: Precision,
+    /// Integration method (overrides the scene's solver.method): rk4, dopri5, rodas3, rodas4.
+    #[arg(long)]
+    method: Option<String>,
+}
+
+/// Run the command.
+pub fn run(a: Args) -> Result<(), Error> {
+    let mut sw = Sweep::<RobotModel>::load(a.scene.as_deref(), "softsweep simulate")?;
+    if let Some(c) = a.case {
+        if c >= sw.count() {
+            return Err(Error::Override { arg: format!("--case {c}"), message: format!("the scene has {} cases", sw.count()) });
+        }
+        sw.model.base = sw.model.params_at(&sw.space, c);
+    }
+    sw.prepare(&super::model_options(None, a.method.clone(), false), &a.sets)?;
+    let p = sw.model.base.clone();
+    sw.model.validate(&p).map_err(|e| Error::Scene(SceneError::Invalid { file: sw.env.source.clone(), key: e.key, message: e.message }))?;
+    let (o, samples) = trajectory::record(&p, a.precision, a.samples, a.all_cycles);
+    let dir = sw.out_dir(a.out.as_deref());
+    let path = trajectory::write(&dir, &sw.env.name, &p, &o, &samples, a.all_cycles)?;
+    println!(
+        "softsweep: {} -> j_vol {:.6} v_fwd {:.6} v_rev {:.6} t_b {:?} t_c {:?} t_e {:?} t_f {:?} cycles {} status {} steps {} rejected {} rhs {} jac {}",
+        path.display(), o.j_vol, o.v_fwd, o.v_rev, o.t_b, o.t_c, o.t_e, o.t_f, o.cycles, o.status.as_str(), o.stats.steps, o.stats.rejected, o.stats.rhs_evals, o.stats.jac_evals
+    );
+    Ok(())
+}

@@ -1,0 +1,491 @@
+//! Right-hand side and tridiagonal Jacobian of the serial robot (seed 000 eq. 1, 3, 7, 21).
+
+use super::input::{Piece, Span, Waveform};
+use crate::ode::{OdeSystem, Tridiag};
+use crate::real::Real;
+
+/// Highest polynomial order of an accumulator (eq. 3's n_f).
+pub const MAX_ORDER: usize = 8;
+
+/// Below this scaled pressure difference |dP| / p_ref the Jacobian of the pure sqrt law uses
+/// the secant slope phi(d)/d = 1/sqrt|d| instead of the tangent 1/(2 sqrt|d|). The model (the
+/// right-hand side) is unchanged. Near equilibrium the tangent of the sqrt law is unbounded and
+/// a linearly implicit step overshoots to -d (Newton on sqrt), so the Rosenbrock method
+/// chattered with steps of ~1e-5 s; the secant lands on the equilibrium instead. Measured on the
+/// default sweep: 100x fewer steps on large-K cases, J_vol unchanged to 1e-9 (docs/MODEL.md).
+pub const SECANT_BELOW: f64 = 1e-6;
+
+/// Orifice flow law.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "law", rename_all = "lowercase")]
+pub enum FlowLaw {
+    /// q = K sgn(dP) sqrt(|dP|) (seed 000 eq. 7): the paper's model.
+    Sqrt,
+    /// Laminar below `p_t` (q = K dP / sqrt(p_t), continuous at |dP| = p_t), sqrt above.
+    Piecewise {
+        /// Transition pressure in Pa.
+        p_t: f64,
+    },
+    /// q = K dP / (dP^2 + p_t^2)^(1/4) (Simscape's fixed orifice, Modelica's regRoot):
+    /// smooth, linear near 0, equal to the sqrt law for |dP| >> p_t.
+    Smooth {
+        /// Transition pressure in Pa.
+        p_t: f64,
+    },
+}
+
+/// One case of the robot in physical units (f64), as resolved from a scene.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RobotParams {
+    /// Valve coefficients K_i in m^3 Pa^-1/2 s^-1 (valve i feeds actuator i).
+    pub k: Vec<f64>,
+    /// Reference volumes in m^3 (volume at V = 1).
+    pub vref: Vec<f64>,
+    /// Accumulator coefficients c_1..c_n in Pa (P = sum c_n (V-1)^n), stiffness scale applied.
+    pub coeffs: Vec<Vec<f64>>,
+    /// Orifice law.
+    pub flow: FlowLaw,
+    /// Input pressure.
+    pub input: Waveform,
+}
+
+impl RobotParams {
+    /// Number of segments.
+    pub fn n(&self) -> usize {
+        self.k.len()
+    }
+    /// Reference pressure used to scale the model (the input's largest level, or 1e5 Pa).
+    pub fn p_ref(&self) -> f64 {
+        let p = self.input.high.abs().max(self.input.low.abs());
+        if p > 0.0 && p.is_finite() {
+            p
+        } else {
+            1e5
+        }
+    }
+    /// Accumulator pressure in Pa of actuator i at volume coefficient v.
+    pub fn pressure(&self, i: usize, v: f64) -> f64 {
+        let x = v - 1.0;
+        self.coeffs[i].iter().rev().fold(0.0, |acc, c| (acc + c) * x)
+    }
+    /// dP/dV in Pa of actuator i at volume coefficient v.
+    pub fn dpressure(&self, i: usize, v: f64) -> f64 {
+        let x = v - 1.0;
+        let c = &self.coeffs[i];
+        let mut acc = 0.0;
+        for n in (0..c.len()).rev() {
+            acc = acc * x + (n as f64 + 1.0) * c[n];
+        }
+        acc
+    }
+}
+
+/// The robot as an ODE system in precision `T` with `N` segments, on one smooth piece of the
+/// input. State: x_i = V_i - 1. Pressures scaled by `p_ref`.
+#[derive(Debug, Clone, Copy)]
+pub struct Robot<T: Real, const N: usize> {
+    /// Inflow rate scale a_i = K_i sqrt(p_ref) / Vref_i (1/s).
+    a: [T; N],
+    /// Outflow rate scale b_i = K_{i+1} sqrt(p_ref) / Vref_i (b_{N-1} = 0).
+    b: [T; N],
+    /// Scaled polynomial coefficients c_in / p_ref (index n-1), zero padded.
+    c: [[T; MAX_ORDER]; N],
+    order: usize,
+    /// 0 sqrt, 1 piecewise, 2 smooth.
+    law: u8,
+    /// Scaled transition pressure.
+    pt: T,
+    inv_sqrt_pt: T,
+    /// Floor on |dP| in the Jacobian of the pure sqrt law (whose slope is unbounded at 0).
+    jac_floor: T,
+    /// Below this |dP| the Jacobian of the pure sqrt law uses the secant slope phi(d)/d.
+    secant_below: T,
+    /// Input on the current piece (scaled).
+    piece: Piece<T>,
+    p_ref: f64,
+    kq: [f64; N],
+}
+
+#[inline(always)]
+fn ssqrt<T: Real>(d: T) -> T {
+    // Branch-free: the sign of a pressure difference is unpredictable near equilibrium.
+    d.abs().sqrt().copysign(d)
+}
+
+impl<T: Real, const N: usize> Robot<T, N> {
+    /// Build from physical parameters (N must equal `p.n()`).
+    pub fn new(p: &RobotParams) -> Self {
+        assert_eq!(p.n(), N, "segment count mismatch");
+        let p_ref = p.p_ref();
+        let sq = p_ref.sqrt();
+        let mut a = [T::zero(); N];
+        let mut b = [T::zero(); N];
+        let mut kq = [0.0; N];
+        let mut c = [[T::zero(); MAX_ORDER]; N];
+        let mut order = 1;
+        for i in 0..N {
+            kq[i] = p.k[i] * sq;
+            a[i] = T::c(p.k[i] * sq / p.vref[i]);
+            b[i] = if i + 1 < N { T::c(p.k[i + 1] * sq / p.vref[i]) } else { T::zero() };
+            for (n, &cn) in p.coeffs[i].iter().enumerate() {
+                c[i][n] = T::c(cn / p_ref);
+            }
+            order = order.max(p.coeffs[i].len());
+        }
+        let (law, pt) = match p.flow {
+            FlowLaw::Sqrt => (0u8, 0.0),
+            FlowLaw::Piecewise { p_t } => (1, p_t / p_ref),
+            FlowLaw::Smooth { p_t } => (2, p_t / p_ref),
+        };
+        let pt_t = T::c(pt);
+        Robot {
+            a,
+            b,
+            c,
+            order,
+            law: if pt > 0.0 { law } else { 0 },
+            pt: pt_t,
+            inv_sqrt_pt: if pt > 0.0 { T::one() / pt_t.sqrt() } else { T::zero() },
+            jac_floor: T::c(1e3 * T::UNIT_ROUNDOFF),
+            secant_below: T::c(SECANT_BELOW),
+            piece: Piece::constant(T::zero()),
+            p_ref,
+            kq,
+        }
+    }
+
+    /// The same robot on another piece of the input, in piece-local time (t = 0 at span.t0).
+    pub fn on(&self, span: &Span) -> Self {
+        let s = 1.0 / self.p_ref;
+        let mut r = *self;
+        r.piece = Piece {
+            kind: span.kind,
+            p: if span.kind == 0 {
+                // u0 + slope (t_abs - p2) = u0 + slope (t_local + t0 - p2)
+                let u0 = span.p[0] + span.p[1] * (span.t0 - span.p[2]);
+                [T::c(u0 * s), T::c(span.p[1] * s), T::zero(), T::zero()]
+            } else {
+                let phase = (span.p[2] * span.t0).rem_euclid(2.0 * std::f64::consts::PI);
+                [T::c(span.p[0] * s), T::c(span.p[1] * s), T::c(span.p[2]), T::c(phase)]
+            },
+        };
+        r
+    }
+
+    /// Scaled accumulator pressure of actuator i (eq. 3, Horner form).
+    #[inline(always)]
+    pub fn p(&self, i: usize, x: T) -> T {
+        let c = &self.c[i];
+        let mut acc = T::zero();
+        for n in (0..self.order).rev() {
+            acc = (acc + c[n]) * x;
+        }
+        acc
+    }
+
+    /// Scaled P and dP/dx of actuator i in one Horner pass.
+    #[inline(always)]
+    pub fn p_dp(&self, i: usize, x: T) -> (T, T) {
+        let c = &self.c[i];
+        // P(x) = x * Q(x), Q = c1 + c2 x + ...; P' = Q + x Q'.
+        let mut q = T::zero();
+        let mut dq = T::zero();
+        for n in (0..self.order).rev() {
+            dq = dq * x + q;
+            q = q * x + c[n];
+        }
+        (x * q, q + x * dq)
+    }
+
+    /// phi(d) and dphi/dd together (the sqrt law shares one square root).
+    #[inline(always)]
+    pub fn phi_dphi(&self, d: T) -> (T, T) {
+        if self.law == 0 {
+            let ad = d.abs();
+            let r = ad.sqrt();
+            let q = r.copysign(d);
+            let rf = if ad >= self.jac_floor { r } else { self.jac_floor.sqrt() };
+            let adf = ad.max(self.jac_floor);
+            let g = if adf < self.secant_below { T::one() / rf } else { T::c(0.5) / rf };
+            (q, g)
+        } else {
+            (self.phi(d), self.dphi(d))
+        }
+    }
+
+    /// Scaled dP/dx of actuator i.
+    #[inline(always)]
+    pub fn dp(&self, i: usize, x: T) -> T {
+        let c = &self.c[i];
+        let mut acc = T::zero();
+        for n in (0..self.order).rev() {
+            acc = acc * x + T::c(n as f64 + 1.0) * c[n];
+        }
+        acc
+    }
+
+    /// Flow law phi(d) (scaled pressure difference d).
+    #[inline(always)]
+    pub fn phi(&self, d: T) -> T {
+        match self.law {
+            0 => ssqrt(d),
+            1 => {
+                if d.abs() >= self.pt {
+                    ssqrt(d)
+                } else {
+                    d * self.inv_sqrt_pt
+                }
+            }
+            _ => d / (d * d + self.pt * self.pt).sqrt().sqrt(),
+        }
+    }
+
+    /// dphi/dd.
+    #[inline(always)]
+    pub fn dphi(&self, d: T) -> T {
+        let half = T::c(0.5);
+        match self.law {
+            // The secant rule lives in one place: phi_dphi.
+            0 => self.phi_dphi(d).1,
+            1 => {
+                if d.abs() >= self.pt {
+                    half / d.abs().sqrt()
+                } else {
+                    self.inv_sqrt_pt
+                }
+            }
+            _ => {
+                let s = d * d + self.pt * self.pt;
+                let r = s.sqrt().sqrt(); // s^(1/4)
+                (half * d * d + self.pt * self.pt) / (s * r)
+            }
+        }
+    }
+
+    /// Scaled input u(t) on the current piece.
+    #[inline(always)]
+    pub fn u(&self, t: T) -> T {
+        self.piece.u(t)
+    }
+
+    /// Pressures in Pa of every actuator at state y.
+    pub fn pressures_pa(&self, y: &[T; N]) -> [f64; N] {
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = self.p(i, y[i]).f64() * self.p_ref;
+        }
+        out
+    }
+
+    /// Valve flows in m^3/s (q_i into actuator i) at time t and state y.
+    pub fn flows(&self, t: T, y: &[T; N]) -> [f64; N] {
+        let mut out = [0.0; N];
+        let mut up = self.u(t);
+        for i in 0..N {
+            let pi = self.p(i, y[i]);
+            out[i] = self.kq[i] * self.phi(up - pi).f64();
+            up = pi;
+        }
+        out
+    }
+
+    /// Flat parameters for the GPU kernels (layout in shaders/robot_rhs.wgsl): a, b, scaled
+    /// coefficients (N x order), p_t, 1/sqrt(p_t), and the input level at t = 0 of the piece.
+    /// Returns (params, order, law).
+    pub fn gpu_params(&self) -> (Vec<f64>, usize, u8) {
+        let mut v: Vec<f64> = self.a.iter().chain(self.b.iter()).map(|x| x.f64()).collect();
+        for i in 0..N {
+            v.extend(self.c[i][..self.order].iter().map(|x| x.f64()));
+        }
+        v.push(self.pt.f64());
+        v.push(self.inv_sqrt_pt.f64());
+        v.push(self.u(T::zero()).f64());
+        v.push(self.piece.du(T::zero()).f64());
+        (v, self.order, self.law)
+    }
+
+    /// Kind of the current input piece (0 linear, 1 sine).
+    pub fn piece_kind(&self) -> u8 {
+        self.piece.kind
+    }
+
+    /// Input pressure in Pa at t.
+    pub fn u_pa(&self, t: T) -> f64 {
+        self.u(t).f64() * self.p_ref
+    }
+}
+
+impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
+    #[inline(always)]
+    fn rhs(&self, t: T, y: &[T; N]) -> [T; N] {
+        let mut q = [T::zero(); N];
+        let mut up = self.u(t);
+        for i in 0..N {
+            let pi = self.p(i, y[i]);
+            q[i] = self.phi(up - pi);
+            up = pi;
+        }
+        let mut f = [T::zero(); N];
+        for i in 0..N {
+            let out = if i + 1 < N { self.b[i] * q[i + 1] } else { T::zero() };
+            f[i] = self.a[i] * q[i] - out;
+        }
+        f
+    }
+
+    fn jacobian(&self, t: T, y: &[T; N]) -> Tridiag<T, N> {
+        self.rhs_jac(t, y).1
+    }
+
+    #[inline(always)]
+    fn rhs_jac(&self, t: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>) {
+        let mut p = [T::zero(); N];
+        let mut dp = [T::zero(); N];
+        for i in 0..N {
+            (p[i], dp[i]) = self.p_dp(i, y[i]);
+        }
+        // q_i = phi(P_{i-1} - P_i), g_i = phi'(P_{i-1} - P_i)
+        let mut q = [T::zero(); N];
+        let mut g = [T::zero(); N];
+        let mut up = self.u(t);
+        for i in 0..N {
+            (q[i], g[i]) = self.phi_dphi(up - p[i]);
+            up = p[i];
+        }
+        let mut f = [T::zero(); N];
+        for i in 0..N {
+            let out = if i + 1 < N { self.b[i] * q[i + 1] } else { T::zero() };
+            f[i] = self.a[i] * q[i] - out;
+        }
+        let mut j = Tridiag::zero();
+        for i in 0..N {
+            let gout = if i + 1 < N { g[i + 1] } else { T::zero() };
+            j.diag[i] = -(self.a[i] * g[i] + self.b[i] * gout) * dp[i];
+            if i > 0 {
+                j.sub[i] = self.a[i] * g[i] * dp[i - 1];
+            }
+            if i + 1 < N {
+                j.sup[i] = self.b[i] * gout * dp[i + 1];
+            }
+        }
+        (f, j)
+    }
+
+    fn dfdt(&self, t: T, y: &[T; N]) -> [T; N] {
+        let mut f = [T::zero(); N];
+        let du = self.piece.du(t);
+        if du != T::zero() {
+            let p0 = self.p(0, y[0]);
+            f[0] = self.a[0] * self.dphi(self.u(t) - p0) * du;
+        }
+        f
+    }
+}
+
+/// [`Robot::gpu_params`] for a runtime segment count, on one input piece; also returns the
+/// piece kind.
+pub fn gpu_params_on(p: &RobotParams, span: &Span) -> (Vec<f64>, usize, u8, u8) {
+    macro_rules! on {
+        ($n:literal) => {{
+            let r = Robot::<f64, $n>::new(p).on(span);
+            let (v, o, l) = r.gpu_params();
+            (v, o, l, r.piece_kind())
+        }};
+    }
+    match p.n() {
+        1 => on!(1),
+        2 => on!(2),
+        3 => on!(3),
+        4 => on!(4),
+        5 => on!(5),
+        6 => on!(6),
+        7 => on!(7),
+        _ => on!(8),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use super::super::input::WaveKind;
+
+    fn params(flow: FlowLaw) -> RobotParams {
+        RobotParams {
+            k: vec![1.64e-6, 3.05e-7, 4.3e-8],
+            vref: vec![2.356e-5; 3],
+            coeffs: vec![
+                vec![1.60e5, 5.92e5, -11.14e5, 7.18e5],
+                vec![0.44e5, 6.64e5, -8.79e5, 4.28e5],
+                vec![-0.28e5, 10.61e5, -12.39e5, 5.06e5],
+            ],
+            flow,
+            input: Waveform { kind: WaveKind::Square, low: 0.0, high: 83e3, period: 2.0, duty: 0.5, rise: 0.0 },
+        }
+    }
+
+    /// The analytic Jacobian matches central differences of the right-hand side.
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        for flow in [FlowLaw::Sqrt, FlowLaw::Piecewise { p_t: 500.0 }, FlowLaw::Smooth { p_t: 500.0 }] {
+            let p = params(flow);
+            let r = Robot::<f64, 3>::new(&p).on(&p.input.spans()[0]);
+            let y = [0.21, 0.15, 0.07];
+            let j = r.jacobian(0.1, &y);
+            for col in 0..3 {
+                let h = 1e-7;
+                let mut yp = y;
+                let mut ym = y;
+                yp[col] += h;
+                ym[col] -= h;
+                let (fp, fm) = (r.rhs(0.1, &yp), r.rhs(0.1, &ym));
+                for row in 0..3 {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    let an = if row == col {
+                        j.diag[row]
+                    } else if row == col + 1 {
+                        j.sub[row]
+                    } else if col == row + 1 {
+                        j.sup[row]
+                    } else {
+                        0.0
+                    };
+                    assert!((fd - an).abs() <= 1e-5 * (1.0 + fd.abs()), "{flow:?} J[{row}][{col}] fd {fd} an {an}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fused_evaluations_match_the_separate_ones() {
+        for flow in [FlowLaw::Sqrt, FlowLaw::Piecewise { p_t: 500.0 }, FlowLaw::Smooth { p_t: 500.0 }] {
+            let r = Robot::<f64, 3>::new(&params(flow));
+            for &x in &[0.0, 1e-3, 0.013, 0.2, 0.45] {
+                for i in 0..3 {
+                    let (p, dp) = r.p_dp(i, x);
+                    assert!((p - r.p(i, x)).abs() <= 1e-15 && (dp - r.dp(i, x)).abs() <= 1e-14);
+                }
+            }
+            for &d in &[-0.3, -1e-5, -1e-9, 0.0, 1e-12, 1e-7, 2e-6, 0.01, 0.7] {
+                let (q, g) = r.phi_dphi(d);
+                assert_eq!(q, r.phi(d), "{flow:?} phi({d})");
+                assert!((g - r.dphi(d)).abs() <= 1e-12 * g.abs(), "{flow:?} dphi({d}): {g} vs {}", r.dphi(d));
+            }
+            let y = [0.2, 0.1, 0.05];
+            let (f, j) = r.rhs_jac(0.0, &y);
+            assert_eq!(f, r.rhs(0.0, &y));
+            assert_eq!(j.diag, r.jacobian(0.0, &y).diag);
+        }
+    }
+
+    #[test]
+    fn regularised_laws_are_continuous_and_match_sqrt_far_out() {
+        let p = params(FlowLaw::Piecewise { p_t: 1000.0 });
+        let r = Robot::<f64, 3>::new(&p);
+        let pt = 1000.0 / p.p_ref();
+        let (below, above) = (r.phi(pt * (1.0 - 1e-12)), r.phi(pt));
+        assert!((below - above).abs() < 1e-9);
+        let s = Robot::<f64, 3>::new(&params(FlowLaw::Smooth { p_t: 1000.0 }));
+        let d = 0.5;
+        assert!((s.phi(d) - d.sqrt()).abs() / d.sqrt() < 1e-3);
+    }
+}

@@ -1,0 +1,359 @@
+//! A run: the cases of a sweep (all, or one shard's) evaluated chunk by chunk. Chunk c holds
+//! a contiguous range of flat indices (no case list in memory); each is evaluated on the
+//! chosen backend, the failure policy applied, the sinks fed, and the chunk published as a
+//! file ([`super::chunk`]). `--resume` skips chunks whose file is complete and has the run's
+//! identity (SHA-256 over everything that determines the results, the failure policy
+//! included) and refuses a folder holding chunks of another identity. A shard leaves its
+//! chunks and a `part.json`; [`merge`] checks that parts share one identity and cover every
+//! case exactly once, then finalizes as a single run does, so one run and the merge of its
+//! shards write the same files (timing fields aside).
+//!
+//! Memory: one chunk of outcomes and rows (65,536 robot cases by default: about 40 MB for three
+//! segments), the best cases, and 8 bytes per heatmap cell and metric.
+
+use super::finalize::{finalize, CellSource, Finish};
+use super::shard::{chunks, parse_shard, read_part, write_part, Part, PART_FORMAT};
+use super::sink::{keep, Partial, Views};
+use super::{chunk, progress::Progress, Sweep};
+use crate::backend::Backend;
+use crate::error::Error;
+use crate::model::{Cases, CaseOutcome, Eval, Model, Precision};
+use crate::scene::FailurePolicy;
+use std::path::{Path, PathBuf};
+
+/// Options of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output folder (default: the scene's output.dir, else out/<name>/).
+    pub out: Option<PathBuf>,
+    /// Cases per chunk (default: the scene's run.chunk, else the backend's).
+    pub chunk: Option<usize>,
+    /// Skip the chunks a previous run of the same identity finished.
+    pub resume: bool,
+    /// `K/N`: evaluate one shard.
+    pub shard: Option<String>,
+    /// Failure policy (default: the scene's run.on_failure, else record).
+    pub on_failure: Option<FailurePolicy>,
+    /// Keep the chunk files after the outputs are written.
+    pub keep_chunks: bool,
+    /// No progress output.
+    pub quiet: bool,
+}
+
+/// A whole `softsweep run`: the scene's changes, the backend and the run options.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Model options (`--accuracy`, `--method`, `--error-estimate`).
+    pub options: crate::model::ModelOptions,
+    /// `--set` overrides.
+    pub sets: Vec<String>,
+    /// Backend.
+    pub backend: crate::backend::BackendChoice,
+    /// Precision.
+    pub precision: Precision,
+    /// Run options.
+    pub run: RunOptions,
+}
+
+impl Default for Job {
+    fn default() -> Self {
+        Job { options: Default::default(), sets: vec![], backend: crate::backend::BackendChoice::Cpu, precision: Precision::F64, run: RunOptions { quiet: true, ..Default::default() } }
+    }
+}
+
+/// Run the scene at `path` (None: the embedded default scene) of whatever model it names.
+pub fn run_path(path: Option<&Path>, job: &Job) -> Result<RunReport, Error> {
+    struct Go<'a>(&'a Job, String, String, String);
+    impl crate::models::Visit for Go<'_> {
+        type Out = RunReport;
+        fn visit<M: Model>(self) -> Result<RunReport, Error> {
+            let Go(job, text, file, stem) = self;
+            let mut sw = Sweep::<M>::parse(&text, &file, &stem)?;
+            sw.prepare(&job.options, &job.sets)?;
+            let backend = Backend::select(job.backend, job.precision, sw.model.gpu_support())?;
+            let mut rep = run(&sw, &backend, &job.run)?;
+            rep.note = backend.note.clone();
+            Ok(rep)
+        }
+    }
+    let (text, file, stem) = crate::models::scene_text(path)?;
+    let name = crate::scene::model_name(&text);
+    crate::models::with_model(&name, &file.clone(), Go(job, text, file, stem))
+}
+
+/// What a run or merge produced.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Output folder.
+    pub dir: PathBuf,
+    /// The summary written (for a shard: what it did).
+    pub summary: serde_json::Value,
+    /// The shard, for a sharded run.
+    pub shard: Option<(usize, usize)>,
+    /// Cases evaluated by this command (not resumed).
+    pub evaluated: usize,
+    /// Wall time of the whole command, s.
+    pub elapsed_s: f64,
+    /// What `--backend auto` chose, and why.
+    pub note: Option<String>,
+}
+
+/// Default chunk size: the backend's; 4 times that when a scene writes no rows (its chunk
+/// files hold only aggregates, so fewer files are published for the same memory).
+fn default_chunk<M: Model>(sw: &Sweep<M>, backend: &Backend) -> usize {
+    if sw.env.output.results {
+        backend.default_chunk()
+    } else {
+        backend.default_chunk() * 4
+    }
+}
+
+/// Apply the failure policy to a chunk's outcomes: `abort` stops with an error naming the
+/// first failed case, `retry` evaluates the failed cases again on the CPU in f64 (only where
+/// that differs from how they ran) and notes it in their message, `record` keeps them.
+/// Returns the number retried.
+fn apply_policy<M: Model>(sw: &Sweep<M>, policy: FailurePolicy, first: usize, outs: &mut [M::Outcome], can_retry: bool) -> Result<u64, Error> {
+    if policy == FailurePolicy::Record || (policy == FailurePolicy::Retry && !can_retry) {
+        return Ok(0);
+    }
+    let failed: Vec<usize> = (0..outs.len()).filter(|&k| sw.model.failed(&outs[k])).collect();
+    if failed.is_empty() {
+        return Ok(0);
+    }
+    match policy {
+        FailurePolicy::Record => Ok(0),
+        FailurePolicy::Abort => {
+            let o = &outs[failed[0]];
+            Err(Error::CaseFailed { case: first + failed[0], status: M::STATUSES[o.status()].into(), message: o.message().into() })
+        }
+        FailurePolicy::Retry if !can_retry => Ok(0),
+        FailurePolicy::Retry => {
+            let idx: Vec<usize> = failed.iter().map(|k| first + k).collect();
+            let again = sw.model.evaluate(&sw.space, Cases::List(&idx), &Eval::cpu_f64())?;
+            for (&k, mut r) in failed.iter().zip(again) {
+                let o = &outs[k];
+                r.add_note(&format!("retried on the CPU in f64 after {}: {}", M::STATUSES[o.status()], o.message()));
+                outs[k] = r;
+            }
+            Ok(failed.len() as u64)
+        }
+    }
+}
+
+/// Prepare a run folder's chunks: remove a killed writer's temporaries; chunk files of another
+/// identity are refused with --resume and removed without it (a fresh run).
+fn prepare_chunks(dir: &Path, ident: &str, resume: bool) -> Result<(), Error> {
+    let cdir = chunk::dir_of(dir);
+    std::fs::create_dir_all(&cdir).map_err(|source| Error::Output { path: cdir.clone(), source })?;
+    chunk::remove_temporaries(&cdir)?;
+    for p in chunk::list(dir)? {
+        let Ok(h) = chunk::read_header(&p) else {
+            if resume {
+                continue;
+            }
+            // Not ours (no softsweep header): leave it alone.
+            continue;
+        };
+        if resume && h.identity != ident {
+            return Err(Error::Chunk {
+                path: p,
+                message: format!(
+                    "--resume: this chunk belongs to another run (identity {}, written by softsweep {} for {}); this run's identity is {ident}: \
+                     the scene, its overrides, precision, backend, chunk size, failure policy or version differ. Use another --out folder or run without --resume",
+                    &h.identity[..12.min(h.identity.len())],
+                    h.version,
+                    h.scene
+                ),
+            });
+        }
+        if !resume {
+            std::fs::remove_file(&p).map_err(|source| Error::Output { path: p.clone(), source })?;
+        }
+    }
+    Ok(())
+}
+
+/// `softsweep run`: evaluate the cases of a sweep (or one shard) into `opt.out`, then (unless
+/// sharded) write its outputs.
+pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Result<RunReport, Error> {
+    let t0 = std::time::Instant::now();
+    if opt.chunk == Some(0) {
+        return Err(Error::Override { arg: "--chunk 0".into(), message: "expected at least 1 case per chunk".into() });
+    }
+    let n = sw.count();
+    let chunk_size = opt.chunk.or(sw.env.run.chunk).unwrap_or_else(|| default_chunk(sw, backend)).max(1);
+    let policy = opt.on_failure.or(sw.env.run.on_failure).unwrap_or(FailurePolicy::Record);
+    let shard = opt.shard.as_deref().map(parse_shard).transpose()?;
+    let ident = sw.identity(backend.precision, &backend.id(), chunk_size, policy);
+    let dir = sw.out_dir(opt.out.as_deref());
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    prepare_chunks(&dir, &ident, opt.resume)?;
+    let plan = chunks(n, chunk_size, shard);
+    let planned: usize = plan.iter().map(|r| r.len()).sum();
+    let progress = Progress::new(planned as u64, opt.quiet);
+    let obj = sw.model.objective();
+    let k = keep(sw);
+    let mut total: Partial<M::Tally> = Partial::default();
+    let mut views = Views::of(sw, None);
+    let mut fed = vec![];
+    let can_retry = backend.gpu.is_some() || backend.precision != Precision::F64;
+    let mut done = 0usize;
+    let mut evaluated = 0usize;
+    for r in &plan {
+        let path = chunk::path(&dir, r.start);
+        if opt.resume && path.exists() {
+            if let Ok((h, p)) = chunk::read::<M::Tally>(&path, &mut |_| Ok(())) {
+                if h.identity == ident && h.first == r.start && h.count == r.len() {
+                    total.merge::<M>(&p, obj.sense, k);
+                    done += r.len();
+                    progress.update(done as u64);
+                    continue;
+                }
+            }
+        }
+        let t = std::time::Instant::now();
+        let base = done;
+        let report = |d: usize| progress.update((base + d) as u64);
+        let mut outs = sw.model.evaluate(&sw.space, Cases::Range(r.clone()), &backend.eval(&report))?;
+        let retried = apply_policy(sw, policy, r.start, &mut outs, can_retry)?;
+        let elapsed = t.elapsed().as_secs_f64();
+        let rows: Vec<Vec<crate::output::table::Cell>> = if sw.env.output.results { outs.iter().enumerate().map(|(j, o)| sw.row(r.start + j, o)).collect() } else { vec![] };
+        let row_of = |case: usize| if rows.is_empty() { sw.row(case, &outs[case - r.start]) } else { rows[case - r.start].clone() };
+        let mut part = Partial::of(sw, r.start, &outs, elapsed, &row_of);
+        part.retried = retried;
+        views.feed(sw, r.start, &outs);
+        fed.push(r.clone());
+        let header = chunk::ChunkHeader {
+            format: chunk::FORMAT.into(),
+            identity: ident.clone(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            model: M::NAME.into(),
+            scene: sw.env.source.clone(),
+            first: r.start,
+            count: r.len(),
+            total: n,
+            rows: sw.env.output.results,
+        };
+        let text: Vec<Vec<String>> = rows.iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
+        chunk::write(&path, &header, &text, &part)?;
+        total.merge::<M>(&part, obj.sense, k);
+        done += r.len();
+        evaluated += r.len();
+        progress.update(done as u64);
+    }
+    progress.finish();
+    let threads = rayon::current_num_threads();
+    if let Some((ks, ns)) = shard {
+        let p = Part {
+            format: PART_FORMAT.into(),
+            identity: ident.clone(),
+            shard: (ks, ns),
+            chunks: plan.iter().map(|r| (r.start, r.len())).collect(),
+            total: n,
+            chunk: chunk_size,
+            scene: sw.env.source.clone(),
+            stem: sw.stem.clone(),
+            scene_text: sw.env.text.clone(),
+            sets: sw.sets.clone(),
+            options: sw.options.clone(),
+            precision: backend.precision,
+            backend: backend.name().into(),
+            backend_id: backend.id(),
+            device: backend.device(),
+            threads,
+            on_failure: policy,
+        };
+        write_part(&dir, &p)?;
+        let elapsed_s = t0.elapsed().as_secs_f64();
+        let summary = serde_json::json!({ "cases": planned, "shard": format!("{ks}/{ns}"), "chunks": plan.len(), "backend": backend.name(), "precision": backend.precision.as_str() });
+        return Ok(RunReport { dir, summary, shard, evaluated, elapsed_s, note: None });
+    }
+    let files = chunk::list(&dir)?;
+    let fin = Finish {
+        dirs: vec![dir.clone()],
+        chunk_size,
+        identity: ident,
+        backend: backend.name().into(),
+        precision: backend.precision,
+        device: backend.device(),
+        threads,
+        on_failure: policy,
+        gpu_kernel_s: backend.kernel_seconds(),
+        t0,
+    };
+    let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(backend) };
+    let summary = finalize(sw, &fin, Some((total, views, fed)), &dir, &source)?;
+    if !opt.keep_chunks {
+        for p in files {
+            let _ = std::fs::remove_file(p);
+        }
+        let _ = std::fs::remove_dir(chunk::dir_of(&dir));
+    }
+    let elapsed_s = summary["elapsed_s"].as_f64().unwrap_or(0.0);
+    Ok(RunReport { dir, summary, shard: None, evaluated, elapsed_s, note: None })
+}
+
+/// `softsweep merge`: combine the parts of a sharded run (folders written by `run --shard`)
+/// into the outputs of one run, after checking that they are parts of one run and cover every
+/// case exactly once.
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<RunReport, Error> {
+    struct Go<'a> {
+        dirs: &'a [PathBuf],
+        parts: Vec<Part>,
+        out: Option<&'a Path>,
+    }
+    impl crate::models::Visit for Go<'_> {
+        type Out = RunReport;
+        fn visit<M: Model>(self) -> Result<RunReport, Error> {
+            merge_as::<M>(self.dirs, &self.parts, self.out)
+        }
+    }
+    if dirs.is_empty() {
+        return Err(Error::Merge("no part folders given".into()));
+    }
+    let parts: Vec<Part> = dirs.iter().map(|d| read_part(d)).collect::<Result<_, _>>()?;
+    let p0 = &parts[0];
+    for (d, p) in dirs.iter().zip(&parts).skip(1) {
+        if p.identity != p0.identity {
+            return Err(Error::Merge(format!(
+                "{} is a part of another run than {} (identity {} vs {}): the scene, its overrides, precision, backend, chunk size, failure policy or version differ",
+                d.display(),
+                dirs[0].display(),
+                &p.identity[..12.min(p.identity.len())],
+                &p0.identity[..12.min(p0.identity.len())]
+            )));
+        }
+    }
+    let name = crate::scene::model_name(&p0.scene_text);
+    crate::models::with_model(&name, &p0.scene, Go { dirs, parts: parts.clone(), out })
+}
+
+fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>) -> Result<RunReport, Error> {
+    let t0 = std::time::Instant::now();
+    let p0 = &parts[0];
+    let mut sw = Sweep::<M>::parse(&p0.scene_text, &p0.scene, &p0.stem)?;
+    sw.prepare(&p0.options, &p0.sets)?;
+    let ident = sw.identity(p0.precision, &p0.backend_id, p0.chunk, p0.on_failure);
+    if ident != p0.identity {
+        return Err(Error::Merge(format!("{}: the scene rebuilt from the part does not reproduce its identity (another softsweep version?)", dirs[0].display())));
+    }
+    let dir = out.map(Path::to_path_buf).unwrap_or_else(|| sw.out_dir(None));
+    let same = |f: &dyn Fn(&Part) -> String| if parts.iter().all(|p| f(p) == f(p0)) { f(p0) } else { "mixed".into() };
+    let fin = Finish {
+        dirs: dirs.to_vec(),
+        chunk_size: p0.chunk,
+        identity: ident,
+        backend: p0.backend.clone(),
+        precision: p0.precision,
+        device: same(&|p| p.device.clone()),
+        threads: if parts.iter().all(|p| p.threads == p0.threads) { p0.threads } else { 0 },
+        on_failure: p0.on_failure,
+        gpu_kernel_s: None,
+        t0,
+    };
+    let cpu = Backend::cpu(p0.precision);
+    let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(&cpu) };
+    let summary = finalize(&sw, &fin, None, &dir, &source)?;
+    let elapsed_s = summary["elapsed_s"].as_f64().unwrap_or(0.0);
+    Ok(RunReport { dir, summary, shard: None, evaluated: 0, elapsed_s, note: None })
+}

@@ -1,0 +1,321 @@
+//! The outputs of a finished run or of a merge, from its checked chunk files and its sinks:
+//! results.csv (the chunks' rows copied in case order, never re-parsed), best.csv, the
+//! heatmap matrices and figures of every view, slice tables, and summary.json. Heatmap cells
+//! that this command did not feed from outcomes (resumed or merged chunks, views at the best
+//! case) come from the chunks' rows, or for a scene that writes no rows by evaluating those
+//! cells again (the same deterministic evaluation on the run's backend; a merge uses the CPU in
+//! the parts' precision).
+
+use super::chunk;
+use super::sink::{keep, Partial, Views};
+use super::Sweep;
+use crate::backend::Backend;
+use crate::error::Error;
+use crate::model::{Cases, Model, Precision, Sense, SummaryContext};
+use crate::output::atomic::{write_atomic, write_json_atomic};
+use crate::output::heatmap::write_matrix;
+use crate::output::plot::{heatmap, Heatmap};
+use crate::scene::FailurePolicy;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// How the run was made (for summary.json) and where its chunks are.
+pub struct Finish {
+    /// Folders holding the chunks (the run's, or the parts').
+    pub dirs: Vec<PathBuf>,
+    /// Cases per chunk.
+    pub chunk_size: usize,
+    /// Run identity.
+    pub identity: String,
+    /// cpu / gpu.
+    pub backend: String,
+    /// Precision.
+    pub precision: Precision,
+    /// Device.
+    pub device: String,
+    /// Worker threads (0: mixed).
+    pub threads: usize,
+    /// Failure policy.
+    pub on_failure: FailurePolicy,
+    /// GPU time of the dispatches.
+    pub gpu_kernel_s: Option<f64>,
+    /// When the command started.
+    pub t0: std::time::Instant,
+}
+
+/// Where heatmap cells not fed from outcomes come from.
+pub enum CellSource<'a> {
+    /// The chunks' rows.
+    Rows,
+    /// Evaluating the cells again on this backend.
+    Evaluate(&'a Backend),
+}
+
+/// The chunk files of `dirs`, checked: one identity, every case of `0..n` exactly once.
+fn collect(dirs: &[PathBuf], n: usize, ident: &str) -> Result<Vec<(PathBuf, chunk::ChunkHeader)>, Error> {
+    let mut all = vec![];
+    for d in dirs {
+        for p in chunk::list(d)? {
+            let h = chunk::read_header(&p)?;
+            if h.identity != ident {
+                return Err(Error::Merge(format!(
+                    "{} belongs to another run (identity {} vs {}): the parts differ in scene, overrides, precision, backend, chunk size, failure policy or version",
+                    p.display(),
+                    &h.identity[..12.min(h.identity.len())],
+                    &ident[..12.min(ident.len())]
+                )));
+            }
+            if h.total != n || h.first + h.count > n || h.count == 0 {
+                return Err(Error::Merge(format!("{}: cases {}..{} of a {}-case sweep do not fit this scene's {n} cases", p.display(), h.first, h.first + h.count, h.total)));
+            }
+            all.push((p, h));
+        }
+    }
+    all.sort_by_key(|(_, h)| h.first);
+    let mut next = 0usize;
+    let mut gaps = vec![];
+    for w in 0..all.len() {
+        let (p, h) = &all[w];
+        if h.first < next {
+            let prev = &all[w - 1].0;
+            return Err(Error::Merge(format!("parts overlap: cases {}-{} are in both {} and {}", h.first, (h.first + h.count).min(next) - 1, prev.display(), p.display())));
+        }
+        if h.first > next {
+            gaps.push(format!("{}-{}", next, h.first - 1));
+        }
+        next = h.first + h.count;
+    }
+    if next < n {
+        gaps.push(format!("{}-{}", next, n - 1));
+    }
+    if !gaps.is_empty() {
+        return Err(Error::Merge(format!(
+            "parts incomplete: cases {}{} missing; run the missing shards or --resume them",
+            gaps.iter().take(8).cloned().collect::<Vec<_>>().join(", "),
+            if gaps.len() > 8 { ", ..." } else { "" }
+        )));
+    }
+    Ok(all)
+}
+
+/// The rows of the `want`ed cases (sorted) from the chunk files that hold them.
+fn rows_of(chunks: &[(PathBuf, chunk::ChunkHeader)], want: &[usize]) -> Result<BTreeMap<usize, Vec<String>>, Error> {
+    let mut out = BTreeMap::new();
+    for (p, h) in chunks {
+        let lo = want.partition_point(|&c| c < h.first);
+        let hi = want.partition_point(|&c| c < h.first + h.count);
+        if lo == hi {
+            continue;
+        }
+        let mut r = csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).flexible(true).from_path(p).map_err(|e| Error::Chunk { path: p.clone(), message: e.to_string() })?;
+        let mut k = lo;
+        for (i, rec) in r.records().enumerate() {
+            let rec = rec.map_err(|e| Error::Chunk { path: p.clone(), message: e.to_string() })?;
+            let case = h.first + i;
+            if k < hi && want[k] == case {
+                out.insert(case, rec.iter().map(String::from).collect());
+                k += 1;
+            }
+            if k == hi {
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Write the outputs of the run whose chunks `fin` names into `out`. `inflight`: this
+/// command's sinks (totals over every chunk, views fed so far) when it evaluated the run; a
+/// merge reads the totals from the chunks' footers.
+pub fn finalize<M: Model>(
+    sw: &Sweep<M>,
+    fin: &Finish,
+    inflight: Option<(Partial<M::Tally>, Views, Vec<Range<usize>>)>,
+    out: &Path,
+    source: &CellSource,
+) -> Result<serde_json::Value, Error> {
+    let n = sw.count();
+    let chunks = collect(&fin.dirs, n, &fin.identity)?;
+    let obj = sw.model.objective();
+    let k = keep(sw);
+    let (mut total, mut views) = match inflight {
+        Some((t, v, _)) => (Some(t), v),
+        None => (None, Views::of(sw, None)),
+    };
+    std::fs::create_dir_all(out).map_err(|source| Error::Output { path: out.to_path_buf(), source })?;
+    chunk::remove_temporaries(out)?;
+    let mut files = vec![];
+    // results.csv: the chunks' rows in case order (and their footers, for a merge).
+    let mut merged: Partial<M::Tally> = Partial::default();
+    if sw.env.output.results {
+        let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
+        write_atomic(&out.join("results.csv"), |w| {
+            {
+                let mut cw = csv::Writer::from_writer(&mut *w);
+                cw.write_record(&header)?;
+                cw.flush()?;
+            }
+            for (p, _) in &chunks {
+                let (_, part) = chunk::read::<M::Tally>(p, &mut |line| w.write_all(line.as_bytes()).map_err(|e| Error::Output { path: p.clone(), source: e }))
+                    .map_err(|e| std::io::Error::other(e.to_string()))?;
+                merged.merge::<M>(&part, obj.sense, k);
+            }
+            Ok(())
+        })?;
+        files.push("results.csv".to_string());
+    } else if total.is_none() {
+        for (p, _) in &chunks {
+            let (_, part) = chunk::read::<M::Tally>(p, &mut |_| Ok(()))?;
+            merged.merge::<M>(&part, obj.sense, k);
+        }
+    }
+    let mut total = total.take().unwrap_or(merged);
+    // The best cases, with ties in the model's order.
+    let mut ranked: Vec<(f64, usize)> = total.top.iter().map(|t| (t.score, t.case)).collect();
+    let ties = sw.model.order_ties(&mut ranked, fin.precision);
+    let by_case: BTreeMap<usize, super::sink::TopEntry> = total.top.drain(..).map(|t| (t.case, t)).collect();
+    let top: Vec<super::sink::TopEntry> = ranked.iter().filter_map(|(_, c)| by_case.get(c).cloned()).collect();
+    let best = top.first().map(|t| t.case);
+    if sw.env.output.best > 0 {
+        let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
+        write_atomic(&out.join("best.csv"), |w| {
+            let mut cw = csv::Writer::from_writer(w);
+            let mut h = vec!["rank".to_string()];
+            h.extend(header.iter().cloned());
+            cw.write_record(&h)?;
+            for (j, t) in top.iter().enumerate() {
+                let mut r = vec![(j + 1).to_string()];
+                r.extend(t.row.iter().cloned());
+                cw.write_record(&r)?;
+            }
+            cw.flush()
+        })?;
+        files.push("best.csv".to_string());
+    }
+    // Views: those that depend on the best case, then every cell not fed yet.
+    views.extend(Views::of(sw, Some(best)));
+    let missing = views.missing();
+    if !missing.is_empty() {
+        match source {
+            CellSource::Rows => {
+                let rows = rows_of(&chunks, &missing)?;
+                views.feed_rows(sw, &rows);
+            }
+            CellSource::Evaluate(b) => {
+                let outs = sw.model.evaluate(&sw.space, Cases::List(&missing), &b.eval(&|_| {}))?;
+                views.feed_list(sw, &missing, &outs);
+            }
+        }
+    }
+    files.extend(write_views(sw, &views, out, best, obj.sense, &obj.metric)?);
+    // summary.json.
+    let axes: Vec<serde_json::Value> = sw
+        .space
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            json!({
+                "key": a.name, "canonical": sw.model.canonical(a.key), "unit": sw.model.unit(a.key), "count": a.values.len(),
+                "role": if sw.space.axes.len() == 2 { if i == 0 { "rows" } else { "columns" } } else { "axis" },
+                "index_column": format!("i_{}", a.name),
+                "min": a.values.iter().cloned().fold(f64::INFINITY, f64::min),
+                "max": a.values.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                "log": a.log,
+            })
+        })
+        .collect();
+    let eval_s = total.elapsed_s;
+    let mut s = json!({
+        "tool": "softsweep",
+        "version": env!("CARGO_PKG_VERSION"),
+        "model": M::NAME,
+        "scene": { "name": sw.env.name, "source": sw.env.source, "sha256": sw.env.hash, "description": sw.env.description },
+        "cases": total.cases,
+        "backend": fin.backend,
+        "precision": fin.precision.as_str(),
+        "device": fin.device,
+        "threads": fin.threads,
+        "evaluation_s": eval_s,
+        "cases_per_s": if eval_s > 0.0 { total.cases as f64 / eval_s } else { 0.0 },
+        "order": "row-major: the first axis varies slowest, the last fastest",
+        "axes": axes,
+        "status_counts": total.status_counts,
+        "best": top.first().map(|t| t.json.clone()).unwrap_or(serde_json::Value::Null),
+        "accuracy": sw.options.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null),
+        "on_failure": fin.on_failure.as_str(),
+        "gpu_kernel_s": fin.gpu_kernel_s,
+    });
+    if sw.env.output.best > 0 {
+        s["best_k"] = json!(top.iter().map(|t| t.json.clone()).collect::<Vec<_>>());
+    }
+    if let Some(rule) = sw.model.tie_rule() {
+        s["best_ties"] = json!(ties.unwrap_or(0));
+        s["tie_rule"] = json!(rule);
+    }
+    if !views.skipped.is_empty() {
+        s["heatmaps_skipped"] = json!(views.skipped);
+    }
+    if fin.on_failure == FailurePolicy::Retry {
+        s["retried_cases"] = json!(total.retried);
+    }
+    for (key, v) in sw.model.summary(&total.tally, &SummaryContext { precision: fin.precision, options: &sw.options }) {
+        s[key] = v;
+    }
+    files.push("summary.json".to_string());
+    files.retain(|f| f != "summary.json");
+    s["files"] = json!(files);
+    // The time covers everything the user waits for but the write of this file.
+    s["elapsed_s"] = json!(fin.t0.elapsed().as_secs_f64());
+    write_json_atomic(&out.join("summary.json"), &s)?;
+    Ok(s)
+}
+
+/// Write every view's heatmap matrices (CSV) and figures (PNG), and with slice tables the
+/// view's rows; returns the file names.
+fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<usize>, sense: Sense, metric: &str) -> Result<Vec<String>, Error> {
+    let mut files = vec![];
+    let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
+    for v in &views.views {
+        let (ya, xa) = (&sw.space.axes[v.rows], &sw.space.axes[v.cols]);
+        if let Some(t) = &v.table {
+            let name = format!("slice-{}-{}.csv", ya.name, xa.name);
+            write_atomic(&out.join(&name), |w| {
+                let mut cw = csv::Writer::from_writer(w);
+                cw.write_record(&header)?;
+                for r in t {
+                    cw.write_record(r)?;
+                }
+                cw.flush()
+            })?;
+            files.push(name);
+        }
+        let nc = xa.values.len();
+        let optimum = best.and_then(|b| v.cases.iter().position(|&c| c == b)).map(|k| (k / nc, k % nc));
+        for (m, name) in views.metrics.iter().enumerate() {
+            let values = &v.values[m];
+            let csv_name = format!("heatmap-{name}{}.csv", v.suffix);
+            write_matrix(&out.join(&csv_name), (&ya.name, &ya.values), (&xa.name, &xa.values), values)?;
+            files.push(csv_name);
+            let (shown, label) = sw.model.display(name, values);
+            let hm = Heatmap {
+                values: &shown,
+                xs: &xa.values,
+                ys: &ya.values,
+                x_label: sw.model.axis_label(&xa.name, xa.key),
+                y_label: sw.model.axis_label(&ya.name, ya.key),
+                title: if v.note.is_empty() { format!("{label} - {}", sw.env.name) } else { format!("{label} at {}", v.note) },
+                optimum,
+                optimum_label: format!("{} {metric}", if sense == Sense::Maximize { "max" } else { "min" }),
+            };
+            let png = format!("heatmap-{name}{}.png", v.suffix);
+            let cv = heatmap(&hm);
+            write_atomic(&out.join(&png), |w| cv.write_png(w))?;
+            files.push(png);
+        }
+    }
+    Ok(files)
+}
+
