@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Peak memory of streamed CPU runs (issue 8): 10^6 and 10^7 cases of a cheap scene (valves
+# Peak memory of streamed CPU runs: 10^6 and 10^7 cases of a cheap scene (valves
 # nearly shut, one fixed cycle, the fast preset: a few steps a case), measured with
 # /usr/bin/time -v. A flat peak across the two sizes shows that memory does not grow with the
 # case count (one chunk of 65,536 cases is held at a time). Needs about 6 GB of disk for the

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """NumPy version of the seed-000 wrap-angle search (eq. 9-20), the peer baseline for
-`softsweep run sweeps/paper-free.toml`. Same equations and readings as src/model/free.rs
+`softsweep run sweeps/paper-free.toml`. Same equations and readings as src/models/free/kinematics.rs
 (squared eq. 9-11, rho from the inextensible gamma fiber on the inner side, lambda_x =
 lambda1 |sin phi|), vectorised the way a NumPy user would write it: the lambda1 Newton solve
 over the alpha x beta grid once (it does not depend on gamma), then one vectorised pass over

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# GPU benchmark (issue 3): the default sweep (13,924 cases) and sweeps/bench-4d.toml
+# GPU benchmark: the default sweep (13,924 cases) and sweeps/bench-4d.toml
 # (1,000,000 cases: K2, K3, amplitude, period) on the GPU in f64 and f32 and on the CPU, with
 # cases/s for each, and the GPU time of the dispatches from timestamp queries (kernel ms) where
 # the adapter has TIMESTAMP_QUERY. The CPU does the 4-D sweep on a 25,000-case slice (period pinned by

@@ -393,7 +393,7 @@ pub fn cpu_each<O: Send>(cases: Cases, progress: &(dyn Fn(usize) + Sync), f: imp
         .map(|k| {
             let o = f(cases.get(k));
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            if d % every == 0 || d == n {
+            if d.is_multiple_of(every) || d == n {
                 progress(d);
             }
             o

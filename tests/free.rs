@@ -342,3 +342,87 @@ fn bad_free_scenes_are_refused_with_the_key_and_nothing_is_written() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.toml:10:1") && err.contains("unknown field `wrap`"), "{err}");
 }
+
+/// Every output of a FREE run folder: file name -> bytes (summary.json without timing fields).
+fn outputs(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut m = std::collections::BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if p.is_dir() || name == "part.json" || name.ends_with(".png") {
+            continue;
+        }
+        let mut bytes = std::fs::read(&p).unwrap();
+        if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            for k in ["elapsed_s", "evaluation_s", "cases_per_s"] {
+                v.as_object_mut().unwrap().remove(k);
+            }
+            bytes = v.to_string().into_bytes();
+        }
+        m.insert(name, bytes);
+    }
+    m
+}
+
+fn softsweep(args: &[&str]) -> String {
+    let o = std::process::Command::new(common::bin()).args(args).output().unwrap();
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn the_paper_grid_shards_merges_and_resumes_like_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/paper-free.toml");
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    softsweep(&["run", paper, "--chunk", "500000", "-q", "--out", &p("whole")]);
+    let whole = outputs(&dir.path().join("whole"));
+    assert!(whole.contains_key("best.csv") && whole.contains_key("slice-alpha-beta.csv"), "{:?}", whole.keys());
+    // Three shards (counted from 1) and their merge.
+    for k in 1..=3 {
+        let out = softsweep(&["run", paper, "--chunk", "500000", "--shard", &format!("{k}/3"), "-q", "--out", &p(&format!("part{k}"))]);
+        assert!(out.contains(&format!("shard {k}/3")), "{out}");
+    }
+    softsweep(&["merge", &p("part1"), &p("part2"), &p("part3"), "--out", &p("merged")]);
+    assert_eq!(outputs(&dir.path().join("merged")), whole, "the merge of three shards is the single run");
+    // Resume: a run whose chunks were partly lost evaluates only those; the kept chunk is
+    // reused (its footer's evaluation time is marked and shows in the summary).
+    softsweep(&["run", paper, "--chunk", "500000", "--keep-chunks", "-q", "--out", &p("resumed")]);
+    let chunks = dir.path().join("resumed").join("chunks");
+    let mut files: Vec<_> = std::fs::read_dir(&chunks).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert_eq!(files.len(), 12);
+    for f in &files[1..] {
+        std::fs::remove_file(f).unwrap();
+    }
+    let text = std::fs::read_to_string(&files[0]).unwrap();
+    let footer = text.lines().last().unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(footer.strip_prefix("# ").unwrap()).unwrap();
+    v["elapsed_s"] = serde_json::json!(1000.0);
+    std::fs::write(&files[0], text.replace(footer, &format!("# {v}"))).unwrap();
+    softsweep(&["run", paper, "--chunk", "500000", "--resume", "-q", "--out", &p("resumed")]);
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("resumed").join("summary.json")).unwrap()).unwrap();
+    assert!(s["evaluation_s"].as_f64().unwrap() > 1000.0, "the first chunk was reused, not evaluated again");
+    assert_eq!(outputs(&dir.path().join("resumed")), whole);
+    assert!(!chunks.exists(), "a finished run removes its chunks");
+}
+
+#[test]
+fn refine_finds_table_ii_with_a_fine_enough_coarse_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/paper-free.toml");
+    let out = dir.path().join("r");
+    softsweep(&["refine", paper, "--coarse", "17", "--keep", "8", "--out", out.to_str().unwrap()]);
+    let js: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("refine.json")).unwrap()).unwrap();
+    assert_eq!(js["metric"], "cost");
+    assert_eq!(js["sense"], "minimize");
+    // The full sweep's best (the lowest-index member of the four-fold tie).
+    assert_eq!(js["best"]["case"], 619096, "{}", js["best"]);
+    assert!(js["evaluations"].as_u64().unwrap() < 30_000, "{}", js["evaluations"]);
+    // The default coarse grid (9 points per axis) lands in a local optimum of this landscape:
+    // recorded here so that a change in the refinement that fixes it shows.
+    softsweep(&["refine", paper, "--out", out.to_str().unwrap()]);
+    let js: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("refine.json")).unwrap()).unwrap();
+    assert!(js["best"]["cost"].as_f64().unwrap() > 0.0165, "{}", js["best"]);
+}

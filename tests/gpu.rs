@@ -280,3 +280,22 @@ fn dispatches_are_timed_where_the_adapter_has_timestamps() {
         None => eprintln!("adapter {} has no TIMESTAMP_QUERY: no kernel time", ctx.adapter),
     }
 }
+
+#[test]
+fn pipelines_are_compiled_once_per_specialisation() {
+    let Some(ctx) = context() else { return };
+    let mut c = common::default_scene().params(0).resolve();
+    c.solver.cycles = Some(1);
+    let cases = vec![c.clone(), c.clone()];
+    assert_eq!(ctx.pipelines_compiled(), 0);
+    let a = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases, false).unwrap();
+    assert_eq!(ctx.pipelines_compiled(), 1);
+    // Another batch of the same shape reuses the pipeline; another precision is another one.
+    let b = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases[..1], false).unwrap();
+    assert_eq!(ctx.pipelines_compiled(), 1);
+    assert_eq!(a[0].j_vol, b[0].j_vol);
+    let mut d = c.clone();
+    d.solver.method = softsweep::ode::Method::Dopri5 { rtol: 1e-6, atol: 1e-8 };
+    softsweep::models::robot::gpu::run_dopri5(&ctx, &[d], false).unwrap();
+    assert_eq!(ctx.pipelines_compiled(), 2, "another METHOD override is another pipeline");
+}

@@ -40,6 +40,15 @@ fn files(dir: &Path) -> Vec<String> {
     v
 }
 
+/// `softsweep merge` of `parts` into `out`, which must succeed.
+fn merge_into(parts: &[String], out: &Path) {
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(String::as_str));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let (code, _, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+}
+
 /// Every output file byte-identical, summary.json equal except timing fields.
 fn same_outputs(a: &Path, b: &Path) {
     assert_eq!(files(a), files(b));
@@ -111,13 +120,8 @@ fn the_merge_of_three_shards_is_the_single_run() {
         assert!(stdout.contains(&format!("shard {k}/3")), "{stdout}");
         assert!(!Path::new(p).join("results.csv").exists(), "a part is not a finished run");
     }
-    let merged = dir.path().join("merged");
-    let mut args = vec!["merge"];
-    args.extend(parts.iter().map(String::as_str));
-    args.extend(["--out", merged.to_str().unwrap()]);
-    let (code, _, err) = run(&args);
-    assert_eq!(code, 0, "{err}");
-    same_outputs(&whole, &merged);
+    merge_into(&parts, &dir.path().join("merged"));
+    same_outputs(&whole, &dir.path().join("merged"));
 
     // Refusals: overlapping parts, missing parts, parts of another scene.
     let (code, _, err) = run(&["merge", &parts[0], &parts[0], &parts[1], &parts[2], "--out", dir.path().join("x").to_str().unwrap()]);
@@ -203,4 +207,43 @@ fn failure_policies_abort_record_and_retry() {
     let (code, _, err) = run(&["run", s, "--out", dir.path().join("b").to_str().unwrap(), "-q"]);
     assert_eq!(code, 2);
     assert!(err.contains("sometimes") && err.contains("abort"), "{err}");
+}
+
+#[test]
+fn shards_count_from_one_and_every_shard_of_a_small_sweep_gets_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(&scene, common::small_scene("s", "")).unwrap();
+    let s = scene.to_str().unwrap();
+    let (code, _, err) = run(&["run", s, "--shard", "0/3", "--out", dir.path().join("z").to_str().unwrap(), "-q"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("count from 1") && err.contains("1/N"), "{err}");
+    assert!(!dir.path().join("z").join("part.json").exists());
+    let whole = dir.path().join("whole");
+    assert_eq!(run(&["run", s, "--out", whole.to_str().unwrap(), "-q"]).0, 0);
+    // 6 cases in 3 shards with the default chunk size (65,536): 2 cases each.
+    let parts: Vec<String> = (1..=3).map(|k| dir.path().join(format!("p{k}")).to_str().unwrap().to_string()).collect();
+    for (k, p) in parts.iter().enumerate() {
+        let (code, stdout, err) = run(&["run", s, "--shard", &format!("{}/3", k + 1), "--out", p, "-q"]);
+        assert_eq!(code, 0, "{err}");
+        assert!(stdout.contains("1 chunks, 2 cases"), "{stdout}");
+    }
+    merge_into(&parts, &dir.path().join("merged"));
+    same_outputs(&whole, &dir.path().join("merged"));
+}
+
+#[test]
+fn a_run_deletes_only_the_files_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(&scene, common::small_scene("s", "")).unwrap();
+    let out = dir.path().join("d");
+    std::fs::create_dir_all(out.join("chunks")).unwrap();
+    std::fs::write(out.join("chunks").join("my-notes.txt"), "x").unwrap();
+    std::fs::write(out.join(".config.tmp-backup"), "y").unwrap();
+    let (code, _, err) = run(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("chunks").join("my-notes.txt")).unwrap(), "x");
+    assert_eq!(std::fs::read_to_string(out.join(".config.tmp-backup")).unwrap(), "y");
+    assert!(out.join("results.csv").exists());
 }

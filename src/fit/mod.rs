@@ -1,4 +1,4 @@
-//! Fits from bench data (seed 000 Sec. II-B and III-B, issue 7): an actuator's
+//! Fits from bench data (seed 000 Sec. II-B and III-B): an actuator's
 //! pressure-volume curve to eq. 3 with the order chosen by eq. 5-6 ([`accumulator`]), and a
 //! valve's flow against its pressure drop to the orifice law, eq. 7-8 ([`valve`]).
 

@@ -57,7 +57,7 @@ pub fn list_adapters() -> Vec<AdapterReport> {
                 backend: format!("{:?}", info.backend),
                 driver: format!("{} {}", info.driver, info.driver_info).trim().to_string(),
                 shader_f64: a.features().contains(wgpu::Features::SHADER_F64),
-                max_storage_binding: l.max_storage_buffer_binding_size as u64,
+                max_storage_binding: l.max_storage_buffer_binding_size,
                 max_buffer: l.max_buffer_size,
                 max_workgroups_per_dim: l.max_compute_workgroups_per_dimension,
                 max_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,

@@ -58,15 +58,60 @@ pub enum Method {
     },
 }
 
-impl Method {
-    /// Short name (`rk4`, `dopri5`, `rodas3`).
-    pub fn name(&self) -> &'static str {
+/// Which integration method, without its setting (scenes and `--method` name one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodKind {
+    /// Fixed-step RK4.
+    Rk4,
+    /// Dormand-Prince 5(4).
+    Dopri5,
+    /// RODAS3.
+    Rodas3,
+    /// RODAS4.
+    Rodas4,
+}
+
+impl MethodKind {
+    /// Every method.
+    pub const ALL: [MethodKind; 4] = [MethodKind::Rk4, MethodKind::Dopri5, MethodKind::Rodas3, MethodKind::Rodas4];
+    /// Short name (`rk4`, `dopri5`, `rodas3`, `rodas4`).
+    pub fn as_str(&self) -> &'static str {
         match self {
-            Method::Rk4 { .. } => "rk4",
-            Method::Dopri5 { .. } => "dopri5",
-            Method::Rodas3 { .. } => "rodas3",
-            Method::Rodas4 { .. } => "rodas4",
+            MethodKind::Rk4 => "rk4",
+            MethodKind::Dopri5 => "dopri5",
+            MethodKind::Rodas3 => "rodas3",
+            MethodKind::Rodas4 => "rodas4",
         }
+    }
+    /// The method a name names.
+    pub fn parse(s: &str) -> Result<MethodKind, String> {
+        MethodKind::ALL.into_iter().find(|m| m.as_str() == s).ok_or_else(|| format!("expected rk4, dopri5, rodas3 or rodas4, got `{s}`"))
+    }
+    /// The method with its setting: `dt` for RK4, `rtol` and `atol` for the adaptive ones.
+    pub fn with(&self, dt: f64, rtol: f64, atol: f64) -> Method {
+        match self {
+            MethodKind::Rk4 => Method::Rk4 { dt },
+            MethodKind::Dopri5 => Method::Dopri5 { rtol, atol },
+            MethodKind::Rodas3 => Method::Rodas3 { rtol, atol },
+            MethodKind::Rodas4 => Method::Rodas4 { rtol, atol },
+        }
+    }
+}
+
+impl Method {
+    /// Which method this is.
+    pub fn kind(&self) -> MethodKind {
+        match self {
+            Method::Rk4 { .. } => MethodKind::Rk4,
+            Method::Dopri5 { .. } => MethodKind::Dopri5,
+            Method::Rodas3 { .. } => MethodKind::Rodas3,
+            Method::Rodas4 { .. } => MethodKind::Rodas4,
+        }
+    }
+    /// Short name (`rk4`, `dopri5`, `rodas3`, `rodas4`).
+    pub fn name(&self) -> &'static str {
+        self.kind().as_str()
     }
     /// Relative tolerance of an adaptive method (None for fixed-step RK4).
     pub fn rtol(&self) -> Option<f64> {
@@ -342,7 +387,7 @@ pub fn initial_step<T: Real, const N: usize, S: OdeSystem<T, N>>(
 /// x^(num / 2^bits) for x > 0 with square roots and products only: s_k = x^(1/2^k) by repeated
 /// square roots, multiplied for the set bits of `num` from the most significant down. The
 /// GPU kernels have no reliable pow in f64, so the step controllers' fractional powers are
-/// written in this form on both paths (shaders/robot_adaptive.wgsl has the same loop).
+/// written in this form on both paths (shaders/robot/adaptive.wgsl has the same loop).
 #[inline]
 pub fn dyadic_pow<T: Real>(x: T, num: u32, bits: u32) -> T {
     let mut s = x;

@@ -147,13 +147,8 @@ fn prepare_chunks(dir: &Path, ident: &str, resume: bool) -> Result<(), Error> {
     std::fs::create_dir_all(&cdir).map_err(|source| Error::Output { path: cdir.clone(), source })?;
     chunk::remove_temporaries(&cdir)?;
     for p in chunk::list(dir)? {
-        let Ok(h) = chunk::read_header(&p) else {
-            if resume {
-                continue;
-            }
-            // Not ours (no softsweep header): leave it alone.
-            continue;
-        };
+        // A file without a softsweep header is not ours: leave it alone.
+        let Ok(h) = chunk::read_header(&p) else { continue };
         if resume && h.identity != ident {
             return Err(Error::Chunk {
                 path: p,
@@ -268,7 +263,6 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
         let summary = serde_json::json!({ "cases": planned, "shard": format!("{ks}/{ns}"), "chunks": plan.len(), "backend": backend.name(), "precision": backend.precision.as_str() });
         return Ok(RunReport { dir, summary, shard, evaluated, elapsed_s, note: None });
     }
-    let files = chunk::list(&dir)?;
     let fin = Finish {
         dirs: vec![dir.clone()],
         chunk_size,
@@ -284,10 +278,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(backend) };
     let summary = finalize(sw, &fin, Some((total, views, fed)), &dir, &source)?;
     if !opt.keep_chunks {
-        for p in files {
-            let _ = std::fs::remove_file(p);
-        }
-        let _ = std::fs::remove_dir(chunk::dir_of(&dir));
+        chunk::remove_all(&dir);
     }
     let elapsed_s = summary["elapsed_s"].as_f64().unwrap_or(0.0);
     Ok(RunReport { dir, summary, shard: None, evaluated, elapsed_s, note: None })

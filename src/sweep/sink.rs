@@ -60,32 +60,54 @@ pub fn keep<M: Model>(sw: &Sweep<M>) -> usize {
 impl<T: Default + Clone> Partial<T> {
     /// The aggregate of a chunk's outcomes (`first` = flat index of the first); the rows of
     /// its best cases come from `row` (already built when the chunk writes its rows).
-    pub fn of<M: Model<Tally = T>>(sw: &Sweep<M>, first: usize, outcomes: &[M::Outcome], elapsed_s: f64, row: &dyn Fn(usize) -> Vec<Cell>) -> Partial<T> {
-        let mut counts = vec![0u64; M::STATUSES.len()];
-        let mut tally = T::default();
+    pub fn of<M: Model<Tally = T>>(sw: &Sweep<M>, first: usize, outcomes: &[M::Outcome], elapsed_s: f64, row: &dyn Fn(usize) -> Vec<Cell>) -> Partial<T>
+    where
+        T: Send,
+    {
+        use rayon::prelude::*;
         let obj = sw.model.objective();
         let k = keep(sw);
-        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
-        for (j, o) in outcomes.iter().enumerate() {
-            let st = o.status();
-            let at = st.min(counts.len() - 1);
-            counts[at] += 1;
-            sw.model.tally(&mut tally, o);
-            if !sw.model.status_has_values(st) {
-                continue;
+        // Counts, totals and the best `k` of each split of the chunk, merged in case order.
+        let scan = |lo: usize, part: &[M::Outcome]| {
+            let mut counts = vec![0u64; M::STATUSES.len()];
+            let mut tally = T::default();
+            let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
+            for (j, o) in part.iter().enumerate() {
+                let st = o.status();
+                let at = st.min(counts.len() - 1);
+                counts[at] += 1;
+                sw.model.tally(&mut tally, o);
+                if !sw.model.status_has_values(st) {
+                    continue;
+                }
+                let s = sw.model.metric(o, &obj.metric);
+                if !s.is_finite() {
+                    continue;
+                }
+                let e = (s, lo + j);
+                if best.len() == k && !before(obj.sense, e, best[k - 1]) {
+                    continue;
+                }
+                let pos = best.partition_point(|b| before(obj.sense, *b, e));
+                best.insert(pos, e);
+                best.truncate(k);
             }
-            let s = sw.model.metric(o, &obj.metric);
-            if !s.is_finite() {
-                continue;
+            (counts, tally, best)
+        };
+        const SPLIT: usize = 16_384;
+        let parts: Vec<(Vec<u64>, T, Vec<(f64, usize)>)> = outcomes.par_chunks(SPLIT).enumerate().map(|(i, p)| scan(first + i * SPLIT, p)).collect();
+        let mut counts = vec![0u64; M::STATUSES.len()];
+        let mut tally = T::default();
+        let mut best: Vec<(f64, usize)> = vec![];
+        for (c, t, b) in parts {
+            for (x, y) in counts.iter_mut().zip(c) {
+                *x += y;
             }
-            let e = (s, first + j);
-            if best.len() == k && !before(obj.sense, e, best[k - 1]) {
-                continue;
-            }
-            let pos = best.partition_point(|b| before(obj.sense, *b, e));
-            best.insert(pos, e);
-            best.truncate(k);
+            M::merge_tally(&mut tally, &t);
+            best.extend(b);
         }
+        best.sort_by(|a, b| if before(obj.sense, *a, *b) { std::cmp::Ordering::Less } else if before(obj.sense, *b, *a) { std::cmp::Ordering::Greater } else { std::cmp::Ordering::Equal });
+        best.truncate(k);
         let top = best
             .into_iter()
             .map(|(score, case)| {

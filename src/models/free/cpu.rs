@@ -39,16 +39,44 @@ impl<T: Real> Tables<T> {
     fn slot(&self, idx: usize, s: usize) -> usize {
         (idx / self.stride[s]) % self.len[s]
     }
-    /// Key of the kinematics of case `idx`: (alpha, beta, V) slot indices as one number.
-    #[inline(always)]
-    fn kin_key(&self, idx: usize) -> usize {
-        (self.slot(idx, 0) * self.len[1] + self.slot(idx, 1)) * self.len[3] + self.slot(idx, 3)
-    }
     fn solve_key(&self, key: usize) -> Kinematics<T> {
         let iv = key % self.len[3];
         let ib = (key / self.len[3]) % self.len[1];
         let ia = key / (self.len[3] * self.len[1]);
         solve(&self.fib[0][ia], &self.fib[1][ib], self.vol[iv])
+    }
+}
+
+/// The slot indices (alpha, beta, gamma, volume) of consecutive cases: the axes' indices
+/// advanced like an odometer, the last axis fastest.
+struct Odometer {
+    /// Per axis: (index, length, slot).
+    axes: Vec<(usize, usize, usize)>,
+    slots: [usize; 4],
+}
+
+impl Odometer {
+    fn new<T: Real>(t: &Tables<T>, space: &Space<FreeKey>, first: usize) -> Odometer {
+        let ix = space.indices(first.min(space.count().saturating_sub(1)));
+        let axes = space
+            .axes
+            .iter()
+            .zip(ix)
+            .map(|(a, i)| (i, a.values.len(), match a.key { FreeKey::Slot(s) => s as usize, _ => unreachable!("only slots are axes") }))
+            .collect();
+        Odometer { axes, slots: [0, 1, 2, 3].map(|s| t.slot(first, s)) }
+    }
+    #[inline(always)]
+    fn step(&mut self) {
+        for a in self.axes.iter_mut().rev() {
+            a.0 += 1;
+            if a.0 < a.1 {
+                self.slots[a.2] = a.0;
+                return;
+            }
+            a.0 = 0;
+            self.slots[a.2] = 0;
+        }
     }
 }
 
@@ -72,9 +100,25 @@ pub fn evaluate<T: Real>(space: &Space<FreeKey>, base: &FreeParams, obj: &super:
     let every = (blocks / 100).max(1);
     out.par_chunks_mut(BLOCK).enumerate().for_each(|(b, chunk)| {
         let mut last: Option<(usize, Kinematics<T>)> = None;
+        // Slot indices of consecutive cases by an odometer over the axes (no divisions); a
+        // list of cases takes each case's indices by division.
+        let mut odo: Option<Odometer> = match &cases {
+            Cases::Range(r) => Some(Odometer::new(&t, space, r.start + b * BLOCK)),
+            Cases::List(_) => None,
+        };
         for (j, o) in chunk.iter_mut().enumerate() {
-            let i = cases.get(b * BLOCK + j);
-            let key = t.kin_key(i);
+            let s = match &mut odo {
+                Some(od) => {
+                    let s = od.slots;
+                    od.step();
+                    s
+                }
+                None => {
+                    let i = cases.get(b * BLOCK + j);
+                    [0, 1, 2, 3].map(|k| t.slot(i, k))
+                }
+            };
+            let key = (s[0] * t.len[1] + s[1]) * t.len[3] + s[3];
             let kk = match &table {
                 Some(tab) => tab[key],
                 None => match last {
@@ -86,10 +130,10 @@ pub fn evaluate<T: Real>(space: &Space<FreeKey>, base: &FreeParams, obj: &super:
                     }
                 },
             };
-            *o = finish(&kk, spiral.then(|| &t.fib[2][t.slot(i, 2)]), r, l, &obj);
+            *o = finish(&kk, spiral.then(|| &t.fib[2][s[2]]), r, l, &obj);
         }
         let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        if d % every == 0 || d == blocks {
+        if d.is_multiple_of(every) || d == blocks {
             progress((d * BLOCK).min(n));
         }
     });

@@ -28,13 +28,13 @@
 //! cost = Phi^T Q Phi,  Phi = [R^ - R, lambda_x^ - lambda_x, delta^ - delta]  (eq. 18-20)
 //!
 //! Everything here uses + - * / sqrt only (the trigonometry of the grid angles is done once,
-//! in f64, by [`Fiber::from_deg`]), so that `shaders/free.wgsl` evaluates the same arithmetic
+//! in f64, by [`Fiber::from_deg`]), so that `shaders/free/free.wgsl` evaluates the same arithmetic
 //! in f32 or f64 without the GPU's inaccurate or unreliable transcendentals. The code is
 //! generic over [`Real`] so that a GPU mismatch can be split into rounding and bugs.
 
 use crate::real::Real;
 
-/// Outcome of one FREE case. Codes are shared with `shaders/free.wgsl`.
+/// Outcome of one FREE case. Codes are shared with `shaders/free/free.wgsl`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {

@@ -289,7 +289,7 @@ impl<T: Real, const N: usize> Robot<T, N> {
         out
     }
 
-    /// Flat parameters for the GPU kernels (layout in shaders/robot_rhs.wgsl): a, b, scaled
+    /// Flat parameters for the GPU kernels (layout IN of src/models/robot/gpu.rs::rhs_input): a, b, scaled
     /// coefficients (N x order), p_t, 1/sqrt(p_t), and the input level at t = 0 of the piece.
     /// Returns (params, order, law).
     pub fn gpu_params(&self) -> (Vec<f64>, usize, u8) {

@@ -14,7 +14,7 @@ use super::scene::Case;
 use super::sim::{clamp_tolerances, outcome_from, CycleRecord, Outcome, Status};
 use crate::gpu::{literal, unit_roundoff, Binding, GpuContext, GpuError, Kernel, Layout, Prelude};
 use crate::ode::tableau::{ExplicitTableau, RosenbrockTableau, DOPRI5, RK4, RODAS4};
-use crate::ode::{dyadic, Method, Stats, DYADIC_BITS};
+use crate::ode::{dyadic, Method, MethodKind, Stats, DYADIC_BITS};
 
 /// The WGSL files of the robot kernels.
 pub const COMMON_WGSL: &str = include_str!("../../../shaders/robot/common.wgsl");
@@ -199,11 +199,12 @@ pub fn explicit_step(tab: &ExplicitTableau, f64_: bool) -> String {
     s
 }
 
-/// The kernels of a batch, specialised. `method`: 0 RODAS4, 1 DOPRI5, 2 RK4.
-pub fn kernel(key: &BatchKey, method: u32, f64_: bool) -> Kernel {
+/// The kernel of a batch with `method` (RK4: rk4.wgsl; RODAS4 and DOPRI5: adaptive.wgsl with
+/// METHOD 0 and 1), specialised.
+pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     let u = unit_roundoff(f64_);
     let mut p = Prelude::new(f64_).uint("N_SEG", key.n).uint("NC", key.order).uint("NP", key.pieces).real("ROOT_TOL", 4.0 * u).layout(&piece_layout());
-    let (label, file, budget) = if method == 2 {
+    let (label, file, budget) = if method == MethodKind::Rk4 {
         p = p.layout(&rk4_input(key)).layout(&output_layout(key.n, false)).layout(&rk4_state(key.n));
         let t = RK4;
         for (name, v) in [("RK_A21", t.a[1][0]), ("RK_A32", t.a[2][1]), ("RK_A43", t.a[3][2]), ("RK_C2", t.c[1]), ("RK_C3", t.c[2]), ("RK_C4", t.c[3])] {
@@ -234,12 +235,12 @@ pub fn kernel(key: &BatchKey, method: u32, f64_: bool) -> Kernel {
         .constant("REAR", key.roles[2] as u32)
         .constant("MIN_CYCLES", key.min_cycles)
         .constant("STEP_BUDGET", budget);
-    if method != 2 {
+    if method != MethodKind::Rk4 {
         k = k
-            .constant("METHOD", method)
-            .constant("EXPO_N", dyadic(0.2 - 0.75 * 0.04, DYADIC_BITS) as u32)
-            .constant("BETA_N", dyadic(0.04, DYADIC_BITS) as u32)
-            .constant("INIT_N", dyadic(0.2, 8) as u32);
+            .constant("METHOD", if method == MethodKind::Dopri5 { 1 } else { 0 })
+            .constant("EXPO_N", dyadic(0.2 - 0.75 * 0.04, DYADIC_BITS))
+            .constant("BETA_N", dyadic(0.04, DYADIC_BITS))
+            .constant("INIT_N", dyadic(0.2, 8));
     }
     k
 }
@@ -390,7 +391,7 @@ pub fn run_rk4(ctx: &GpuContext, cases: &[Case], f64_: bool) -> Result<Vec<Outco
         most_steps = most_steps.max((per_cycle * cyc).min(c.solver.max_steps + 1));
     }
     let max_dispatches = most_steps / STEP_BUDGET as u64 + 8;
-    let out = ctx.run_sliced(&kernel(&key, 2, f64_), &flat, &state, sl.stride(), sl.at("status"), ol.stride() * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
+    let out = ctx.run_sliced(&kernel(&key, MethodKind::Rk4, f64_), &flat, &state, sl.stride(), sl.at("status"), ol.stride() * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
     // Fixed steps: a cycle has a known number of steps; a mismatch means the driver cut a
     // loop short, and the result is refused rather than returned.
     for (k, (c, o)) in cases.iter().zip(out.chunks(ol.stride())).enumerate() {
@@ -480,7 +481,7 @@ fn run_adaptive(ctx: &GpuContext, cases: &[Case], f64_: bool, dopri: bool) -> Re
     }
     // Each dispatch makes RODAS_BUDGET attempts (a piece start or end costs one slot).
     let max_dispatches = most.saturating_mul(2) / RODAS_BUDGET as u64 + 64;
-    let k = kernel(&key, if dopri { 1 } else { 0 }, f64_);
+    let k = kernel(&key, if dopri { MethodKind::Dopri5 } else { MethodKind::Rodas4 }, f64_);
     let out = ctx.run_sliced(&k, &flat, &state, sl.stride(), sl.at("status"), ol.stride() * cases.len(), cases.len() as u32, f64_, max_dispatches)?;
     Ok(decode(cases, &out, &ol, n, u))
 }

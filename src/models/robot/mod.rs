@@ -38,6 +38,7 @@ use crate::output::table::{Cell, Column};
 use crate::scene::{Envelope, Space};
 use schema::OutputSpec;
 use serde_json::json;
+use crate::ode::MethodKind;
 use sim::{Outcome, Status};
 
 /// Metrics of a robot case (heatmaps, refine).
@@ -117,13 +118,13 @@ impl Model for RobotModel {
         if let Some(a) = opt.accuracy {
             // Method RODAS4 with the preset's tolerances (cycles, caps and step budget stay).
             let (rtol, atol, steady) = scene::accuracy_settings(a);
-            self.base.method = "rodas4".into();
+            self.base.method = MethodKind::Rodas4;
             self.base.rtol = rtol;
             self.base.atol = atol;
             self.base.steady_tol = steady;
         }
         if let Some(m) = &opt.method {
-            self.base.method = m.clone();
+            self.base.method = MethodKind::parse(m).map_err(|message| Error::Override { arg: format!("--method {m}"), message })?;
             self.base.validate().map_err(|(k, msg)| Error::Override { arg: format!("--method {m}"), message: format!("{k}: {msg}") })?;
         }
         self.output.error_estimate |= opt.error_estimate;
@@ -172,8 +173,8 @@ impl Model for RobotModel {
         matches!(o.status, Status::MaxSteps | Status::StepTooSmall | Status::NonFinite)
     }
     fn gpu_support(&self) -> Result<(), String> {
-        if !matches!(self.base.method.as_str(), "rk4" | "rodas4" | "dopri5") {
-            return Err(format!("method {} does not run on the GPU (rk4, dopri5 and rodas4 do: --method rodas4)", self.base.method));
+        if self.base.method == MethodKind::Rodas3 {
+            return Err(format!("method {} does not run on the GPU (rk4, dopri5 and rodas4 do: --method rodas4)", self.base.method.as_str()));
         }
         if self.base.waveform == input::WaveKind::Sine {
             return Err("a sine input does not run on the GPU (transcendentals in f64 shaders; square and trapezoid do)".into());

@@ -11,7 +11,7 @@ use super::keys::Key;
 use super::schema::*;
 use super::sim::{EventSpec, SolverSettings, MAX_SEGMENTS};
 use crate::error::SceneError;
-use crate::ode::Method;
+use crate::ode::MethodKind;
 use crate::scene::{DefaultView, Envelope, OutputCommon};
 
 /// The built-in default scene: the paper's valve sweep (seed 000 Fig. 10).
@@ -101,8 +101,8 @@ pub struct Params {
     pub locomotion: Option<super::locomotion::ExtenderSpec>,
     /// Objective weights.
     pub weights: [f64; 3],
-    /// Method name.
-    pub method: String,
+    /// Integration method.
+    pub method: MethodKind,
     /// rtol.
     pub rtol: f64,
     /// atol.
@@ -315,20 +315,19 @@ impl Params {
                 return bad(&format!("objective.c{}", j + 1), format!("expected a finite number, got {w}"));
             }
         }
-        match self.method.as_str() {
-            "rk4" => {
+        match self.method {
+            MethodKind::Rk4 => {
                 pos("solver.dt", self.dt)?;
                 if self.dt > self.period {
                     return bad("solver.dt", format!("expected a step <= the period {}, got {}", self.period, self.dt));
                 }
             }
-            "dopri5" | "rodas3" | "rodas4" => {
+            _ => {
                 if !(self.rtol > 0.0 && self.rtol < 1.0) {
                     return bad("solver.rtol", format!("expected a number in (0, 1), got {}", self.rtol));
                 }
                 pos("solver.atol", self.atol)?;
             }
-            m => return bad("solver.method", format!("expected rk4, dopri5, rodas3 or rodas4, got `{m}`")),
         }
         for (k, v) in [("solver.cycles", self.cycles_raw), ("solver.max_cycles", self.max_cycles_raw)] {
             if !(v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 1e9) {
@@ -402,12 +401,7 @@ impl Params {
             weights: self.weights,
             locomotion: self.extender(),
         };
-        let method = match self.method.as_str() {
-            "rk4" => Method::Rk4 { dt: self.dt },
-            "dopri5" => Method::Dopri5 { rtol: self.rtol, atol: self.atol },
-            "rodas4" => Method::Rodas4 { rtol: self.rtol, atol: self.atol },
-            _ => Method::Rodas3 { rtol: self.rtol, atol: self.atol },
-        };
+        let method = self.method.with(self.dt, self.rtol, self.atol);
         let solver = SolverSettings {
             method,
             cycles: self.cycles,
@@ -527,7 +521,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(Params, OutputSpec, 
                 super::locomotion::ExtenderSpec { alpha_deg: l.alpha.unwrap_or(d.alpha_deg), beta_deg: l.beta.unwrap_or(d.beta_deg), length: l.length }
             }),
             weights: [sf.objective.c1, sf.objective.c2, sf.objective.c3],
-            method: s.method.clone().unwrap_or_else(|| "rodas4".into()),
+            method: s.method.unwrap_or(MethodKind::Rodas4),
             rtol,
             atol: s.atol.unwrap_or(rtol * 1e-2),
             dt: s.dt.unwrap_or(1e-4),

@@ -205,7 +205,7 @@ impl Default for ObjectiveSpec {
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
     /// rk4, dopri5, rodas3 or rodas4 (default rodas4).
-    pub method: Option<String>,
+    pub method: Option<crate::ode::MethodKind>,
     /// Relative tolerance of the adaptive methods.
     pub rtol: Option<f64>,
     /// Absolute tolerance on V - 1 (default rtol / 100).
