@@ -426,3 +426,30 @@ fn refine_finds_table_ii_with_a_fine_enough_coarse_grid() {
     let js: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("refine.json")).unwrap()).unwrap();
     assert!(js["best"]["cost"].as_f64().unwrap() > 0.0165, "{}", js["best"]);
 }
+
+#[test]
+fn outcomes_do_not_depend_on_how_the_cases_are_cut() {
+    // The CPU path walks ranges by an odometer and keeps the last kinematics per split; a
+    // list, a whole range and ranges cut anywhere must give the same outcomes.
+    let s = random_cases_v(12, 7, 3, 11, &|i, n| 1.0 + 0.6 * i as f64 / n as f64);
+    let n = s.count();
+    let idx: Vec<usize> = (0..n).collect();
+    let list = s.evaluate_with(&idx, Precision::F64, None).unwrap();
+    let b = common::cpu(Precision::F64);
+    let ev = b.eval(&|_| {});
+    // Bit for bit (NaN fields included).
+    let bits = |v: &[FreeOutcome]| -> Vec<(Status, [u64; 8])> {
+        v.iter().map(|o| (o.status, [o.lambda1, o.lambda2, o.twist, o.rho, o.helix_radius, o.helix_angle, o.lambda_x, o.cost].map(f64::to_bits))).collect()
+    };
+    let want = bits(&list);
+    let whole = softsweep::model::Model::evaluate(&s.model, &s.space, softsweep::model::Cases::Range(0..n), &ev).unwrap();
+    assert!(bits(&whole) == want, "a whole range differs from the list");
+    let mut rng = Rng(5);
+    let mut at = 0;
+    while at < n {
+        let len = (rng.range(1.0, 700.0) as usize).min(n - at);
+        let part = softsweep::model::Model::evaluate(&s.model, &s.space, softsweep::model::Cases::Range(at..at + len), &ev).unwrap();
+        assert!(bits(&part)[..] == want[at..at + len], "cases {at}..{}", at + len);
+        at += len;
+    }
+}

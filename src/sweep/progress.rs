@@ -5,7 +5,8 @@
 /// stderr is not a terminal, nothing with --quiet.
 pub struct Progress {
     bar: Option<indicatif::ProgressBar>,
-    plain: Option<std::sync::Mutex<std::time::Instant>>,
+    /// When the last plain line was printed, and for how many cases.
+    plain: Option<std::sync::Mutex<(std::time::Instant, u64)>>,
     t0: std::time::Instant,
     n: u64,
 }
@@ -27,7 +28,7 @@ impl Progress {
             }
             Progress { bar: Some(bar), plain: None, t0, n }
         } else {
-            Progress { bar: None, plain: Some(std::sync::Mutex::new(t0)), t0, n }
+            Progress { bar: None, plain: Some(std::sync::Mutex::new((t0, u64::MAX))), t0, n }
         }
     }
     /// `done` cases finished.
@@ -36,8 +37,8 @@ impl Progress {
             b.set_position(done);
         } else if let Some(p) = &self.plain {
             if let Ok(mut last) = p.lock() {
-                if last.elapsed().as_secs_f64() >= 2.0 || done == self.n {
-                    *last = std::time::Instant::now();
+                if last.1 != done && (last.0.elapsed().as_secs_f64() >= 2.0 || done == self.n) {
+                    *last = (std::time::Instant::now(), done);
                     let el = self.t0.elapsed().as_secs_f64();
                     eprintln!("softsweep: {done}/{} cases, {:.0} cases/s, {el:.1} s", self.n, done as f64 / el.max(1e-9));
                 }

@@ -270,15 +270,25 @@ impl Views {
 
     /// Feed the outcomes of the listed cases (sorted, distinct).
     pub fn feed_list<M: Model>(&mut self, sw: &Sweep<M>, cases: &[usize], outcomes: &[M::Outcome]) {
+        use rayon::prelude::*;
         for v in &mut self.views {
-            for &(case, k) in &v.order {
-                let Ok(j) = cases.binary_search(&case) else { continue };
-                let o = &outcomes[j];
-                for (m, name) in self.metrics.iter().enumerate() {
-                    v.values[m][k] = sw.model.metric(o, name);
+            let cells: Vec<(usize, usize, usize)> = v.order.iter().filter_map(|&(case, k)| cases.binary_search(&case).ok().map(|j| (case, k, j))).collect();
+            let metrics = &self.metrics;
+            let got: Vec<(usize, Vec<f64>, Option<Vec<String>>)> = cells
+                .par_iter()
+                .map(|&(case, k, j)| {
+                    let o = &outcomes[j];
+                    let m = metrics.iter().map(|name| sw.model.metric(o, name)).collect();
+                    let row = v.table.is_some().then(|| sw.row(case, o).iter().map(|c| c.text().into_owned()).collect());
+                    (k, m, row)
+                })
+                .collect();
+            for (k, m, row) in got {
+                for (i, x) in m.into_iter().enumerate() {
+                    v.values[i][k] = x;
                 }
-                if let Some(t) = &mut v.table {
-                    t[k] = sw.row(case, o).iter().map(|c| c.text().into_owned()).collect();
+                if let (Some(t), Some(r)) = (&mut v.table, row) {
+                    t[k] = r;
                 }
                 v.filled[k] = true;
             }

@@ -93,49 +93,61 @@ pub fn evaluate<T: Real>(space: &Space<FreeKey>, base: &FreeParams, obj: &super:
     let combos = t.len[0] * t.len[1] * t.len[3];
     let gamma_last = space.axes.last().is_some_and(|a| a.key == FreeKey::Slot(Slot::Gamma));
     let table: Option<Vec<Kinematics<T>>> = (!gamma_last && combos <= n / 8).then(|| (0..combos).into_par_iter().map(|k| t.solve_key(k)).collect());
-    const BLOCK: usize = 4096;
-    let mut out = vec![FreeOutcome::failed(super::kinematics::Status::NonFinite); n];
+    // Each rayon split walks its cases in order: the odometer and the last kinematics are
+    // per split (map_init), re-synced when a split starts elsewhere.
+    const MIN_SPLIT: usize = 4096;
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let blocks = n.div_ceil(BLOCK);
-    let every = (blocks / 100).max(1);
-    out.par_chunks_mut(BLOCK).enumerate().for_each(|(b, chunk)| {
-        let mut last: Option<(usize, Kinematics<T>)> = None;
-        // Slot indices of consecutive cases by an odometer over the axes (no divisions); a
-        // list of cases takes each case's indices by division.
-        let mut odo: Option<Odometer> = match &cases {
-            Cases::Range(r) => Some(Odometer::new(&t, space, r.start + b * BLOCK)),
-            Cases::List(_) => None,
-        };
-        for (j, o) in chunk.iter_mut().enumerate() {
-            let s = match &mut odo {
-                Some(od) => {
-                    let s = od.slots;
-                    od.step();
-                    s
-                }
-                None => {
-                    let i = cases.get(b * BLOCK + j);
-                    [0, 1, 2, 3].map(|k| t.slot(i, k))
-                }
-            };
-            let key = (s[0] * t.len[1] + s[1]) * t.len[3] + s[3];
-            let kk = match &table {
-                Some(tab) => tab[key],
-                None => match last {
-                    Some((k0, kin)) if k0 == key => kin,
-                    _ => {
-                        let kin = t.solve_key(key);
-                        last = Some((key, kin));
-                        kin
+    let every = (n / 100).max(MIN_SPLIT);
+    let range_start = match &cases {
+        Cases::Range(r) => Some(r.start),
+        Cases::List(_) => None,
+    };
+    struct Walk<T> {
+        next: usize,
+        odo: Option<Odometer>,
+        last: Option<(usize, Kinematics<T>)>,
+    }
+    (0..n)
+        .into_par_iter()
+        .with_min_len(MIN_SPLIT)
+        .map_init(
+            || Walk::<T> { next: usize::MAX, odo: None, last: None },
+            |w, k| {
+                let s = match range_start {
+                    Some(first) => {
+                        if w.next != k || w.odo.is_none() {
+                            w.odo = Some(Odometer::new(&t, space, first + k));
+                        }
+                        let od = w.odo.as_mut().expect("set above");
+                        let s = od.slots;
+                        od.step();
+                        s
                     }
-                },
-            };
-            *o = finish(&kk, spiral.then(|| &t.fib[2][s[2]]), r, l, &obj);
-        }
-        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        if d.is_multiple_of(every) || d == blocks {
-            progress((d * BLOCK).min(n));
-        }
-    });
-    out
+                    None => {
+                        let i = cases.get(k);
+                        [0, 1, 2, 3].map(|q| t.slot(i, q))
+                    }
+                };
+                w.next = k + 1;
+                let key = (s[0] * t.len[1] + s[1]) * t.len[3] + s[3];
+                let kk = match &table {
+                    Some(tab) => tab[key],
+                    None => match w.last {
+                        Some((k0, kin)) if k0 == key => kin,
+                        _ => {
+                            let kin = t.solve_key(key);
+                            w.last = Some((key, kin));
+                            kin
+                        }
+                    },
+                };
+                if (k + 1) % every == 0 {
+                    let d = done.fetch_add(every, std::sync::atomic::Ordering::Relaxed) + every;
+                    progress(d.min(n));
+                }
+                finish(&kk, spiral.then(|| &t.fib[2][s[2]]), r, l, &obj)
+            },
+        )
+        .collect()
 }
+
