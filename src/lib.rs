@@ -1,7 +1,7 @@
 //! softsweep: design-space sweeps of soft robots and soft actuators on CPU and GPU.
 //!
 //! Layers, each using only those before it (checked by tests/architecture.rs): [`real`],
-//! [`error`] -> [`ode`] (integrators, tableaus, dense output, events) -> [`output`] (typed
+//! [`rng`], [`error`] -> [`ode`] (integrators, tableaus, dense output, events) -> [`output`] (typed
 //! table cells, CSV/JSON/PNG writers) -> [`gpu`] (wgpu context, kernel specialisation,
 //! layouts, pipeline cache, dispatch) -> [`scene`] (the scene envelope: axes, outputs, run
 //! options) -> [`model`] (the [`model::Model`] contract) -> [`backend`] (CPU or GPU, chosen
@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod real;
+pub mod rng;
 pub mod error;
 pub mod ode;
 pub mod output;

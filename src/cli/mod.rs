@@ -3,13 +3,16 @@
 
 mod bench;
 mod check;
+mod design;
 mod devices;
 mod fit;
 mod merge;
 mod refine;
 mod robust;
+mod rsm;
 mod run;
 mod simulate;
+mod sobol;
 
 use crate::backend::BackendChoice;
 use crate::error::Error;
@@ -57,6 +60,16 @@ enum Cmd {
     /// Robustness of one robot design: J_vol over seeded valve-coefficient errors (the seed
     /// tunes its valves to 2 %) and its sensitivity dJ/dlnK; writes robust.csv and robust.json.
     Robust(robust::Args),
+    /// Write the runs of a design over any named factors (a `[sweep]` section) as a CSV, for
+    /// experiments or FEM runs made elsewhere; fit their results with `rsm FILE.csv --factors`.
+    Design(design::Args),
+    /// Response surfaces of a design's run (or any CSV): model comparison, ANOVA,
+    /// coefficients, optimum or desirability, surface plots; writes rsm.md, rsm.json,
+    /// coefficients.csv, anova.csv and PNGs.
+    Rsm(rsm::Args),
+    /// Sobol indices (first, total, second order) with bootstrap intervals of a Saltelli
+    /// design's run; writes sobol.csv, sobol.json and a bar chart.
+    Sobol(sobol::Args),
     /// Fit bench data: an actuator's pressure-volume curve (eq. 3, order by eq. 5-6) or a
     /// valve's coefficient K (eq. 7-8).
     Fit {
@@ -78,6 +91,9 @@ pub fn main() -> Result<(), Error> {
         Cmd::Simulate(a) => simulate::run(a),
         Cmd::Bench(a) => bench::run(a),
         Cmd::Robust(a) => robust::run(a),
+        Cmd::Design(a) => design::run(a),
+        Cmd::Rsm(a) => rsm::run(a),
+        Cmd::Sobol(a) => sobol::run(a),
         Cmd::Fit { what } => fit::run(what),
         Cmd::Devices(a) => devices::run(a),
         Cmd::Check(a) => check::run(a),

@@ -181,6 +181,11 @@ pub struct Heatmap<'a> {
     pub optimum: Option<(usize, usize)>,
     /// Label of the optimum in the legend.
     pub optimum_label: String,
+    /// Points to mark (x, y in axis values; design runs on a response surface), drawn as
+    /// small squares.
+    pub marks: Vec<(f64, f64)>,
+    /// Label of the marks in the legend.
+    pub marks_label: String,
 }
 
 /// Layout of a heatmap image (shared with tests that look at pixels).
@@ -279,6 +284,43 @@ pub fn heatmap(hm: &Heatmap) -> Canvas {
     cv.text(l.left + l.pw / 2 - Canvas::text_width(xl, 2) / 2, l.top + l.ph + 32, xl, 2, BLACK);
     cv.text_up(20, l.top + l.ph / 2 + Canvas::text_width(&hm.y_label, 2) / 2, &hm.y_label, 2, BLACK);
     cv.text(l.left, 20, &hm.title, 2, BLACK);
+    // Marks, placed linearly between the centres of the first and last cells.
+    let place = |v: f64, axis: &[f64], first: i64, last: i64| -> i64 {
+        // Fractional index of v along the axis (piecewise linear, so a log-spaced axis works).
+        let n = axis.len();
+        let mut f = 0.0;
+        if n > 1 {
+            let up = axis[n - 1] >= axis[0];
+            let before = |a: f64, b: f64| if up { a <= b } else { a >= b };
+            if before(v, axis[0]) {
+                f = 0.0;
+            } else if before(axis[n - 1], v) {
+                f = (n - 1) as f64;
+            } else {
+                for i in 0..n - 1 {
+                    if before(axis[i], v) && before(v, axis[i + 1]) {
+                        let span = axis[i + 1] - axis[i];
+                        f = i as f64 + if span != 0.0 { (v - axis[i]) / span } else { 0.0 };
+                        break;
+                    }
+                }
+            }
+        }
+        let t = if n > 1 { f / (n - 1) as f64 } else { 0.5 };
+        first + (t * (last - first) as f64).round() as i64
+    };
+    if rows > 0 && cols > 0 {
+        let (cx0, _, cx1, _) = l.cell(0, 0, rows, cols);
+        let (lx0, _, lx1, _) = l.cell(0, cols - 1, rows, cols);
+        let (_, ry0, _, ry1) = l.cell(0, 0, rows, cols);
+        let (_, ty0, _, ty1) = l.cell(rows - 1, 0, rows, cols);
+        for &(x, y) in &hm.marks {
+            let px = place(x, hm.xs, (cx0 + cx1) / 2, (lx0 + lx1) / 2);
+            let py = place(y, hm.ys, (ry0 + ry1) / 2, (ty0 + ty1) / 2);
+            cv.rect(px - 4, py - 4, px + 5, py + 5, BLACK);
+            cv.rect(px - 2, py - 2, px + 3, py + 3, WHITE);
+        }
+    }
     // Optimum.
     if let Some((r, c)) = hm.optimum {
         let (x0, y0, x1, y1) = l.cell(r, c, rows, cols);
@@ -318,6 +360,11 @@ pub fn heatmap(hm: &Heatmap) -> Canvas {
         cv.set(lx + 2 + k, ly + 33 - k, FAILED_HATCH);
     }
     cv.text(lx + 22, ly + 23, &format!("failed ({n_failed})"), 1, BLACK);
+    if !hm.marks.is_empty() {
+        cv.rect(lx + 4, ly + 42, lx + 13, ly + 51, BLACK);
+        cv.rect(lx + 6, ly + 44, lx + 11, ly + 49, WHITE);
+        cv.text(lx + 22, ly + 43, &hm.marks_label, 1, BLACK);
+    }
     cv
 }
 
@@ -353,6 +400,10 @@ pub struct LinePlot<'a> {
     pub y_label: String,
     /// Title.
     pub title: String,
+    /// Points drawn as squares (data behind a fitted curve), with their legend label.
+    pub points: Vec<(f64, f64)>,
+    /// Legend label of the points.
+    pub points_label: String,
 }
 
 /// Draw a line plot (900 x 560 pixels).
@@ -360,9 +411,9 @@ pub fn line_plot(lp: &LinePlot) -> Canvas {
     let (w, h) = (900usize, 560usize);
     let mut cv = Canvas::new(w, h);
     let (left, top, pw, ph) = (100i64, 60i64, w as i64 - 100 - 170, h as i64 - 60 - 80);
-    let xs = lp.series.iter().flat_map(|s| s.x.iter().copied());
+    let xs = lp.series.iter().flat_map(|s| s.x.iter().copied()).chain(lp.points.iter().map(|p| p.0));
     let (xmin, xmax) = xs.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let ys = lp.series.iter().flat_map(|s| s.y.iter().copied()).chain(lp.hlines.iter().map(|h| h.0));
+    let ys = lp.series.iter().flat_map(|s| s.y.iter().copied()).chain(lp.hlines.iter().map(|h| h.0)).chain(lp.points.iter().map(|p| p.1));
     let (mut ymin, mut ymax) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !(ymax > ymin) {
         ymin -= 0.5;
@@ -402,6 +453,18 @@ pub fn line_plot(lp: &LinePlot) -> Canvas {
         let ly = top + 20 + k as i64 * 18;
         cv.line(left + pw + 12, ly + 4, left + pw + 32, ly + 4, c, 3, 0);
         cv.text(left + pw + 38, ly, &s.label, 1, BLACK);
+    }
+    for &(x, y) in &lp.points {
+        if x.is_finite() && y.is_finite() {
+            cv.rect(px(x) - 4, py(y) - 4, px(x) + 5, py(y) + 5, BLACK);
+            cv.rect(px(x) - 2, py(y) - 2, px(x) + 3, py(y) + 3, WHITE);
+        }
+    }
+    if !lp.points.is_empty() {
+        let ly = top + 20 + lp.series.len() as i64 * 18;
+        cv.rect(left + pw + 18, ly, left + pw + 27, ly + 9, BLACK);
+        cv.rect(left + pw + 20, ly + 2, left + pw + 25, ly + 7, WHITE);
+        cv.text(left + pw + 38, ly, &lp.points_label, 1, BLACK);
     }
     cv.line(left, top + ph, left + pw, top + ph, BLACK, 1, 0);
     cv.line(left, top, left, top + ph, BLACK, 1, 0);

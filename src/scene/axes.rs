@@ -1,10 +1,12 @@
-//! `[[sweep.axes]]`: grid axes of a sweep and the case space they span (row-major: the first
-//! axis varies slowest, the last fastest; a case is named by its flat index).
+//! `[sweep]`: the case space of a sweep, a grid of `[[sweep.axes]]` (row-major: the first axis
+//! varies slowest, the last fastest; a case is named by its flat index) or a design of
+//! experiments over `[[sweep.factors]]` (a case is a design point, in standard order).
 
+use super::design::DesignKind;
 use serde::{Deserialize, Serialize};
 
-/// `[sweep]`: axes of a grid sweep.
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+/// `[sweep]`: a grid's axes, or a design's kind, options and factors.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
     /// Axes; the first varies slowest (row-major order, the last axis fastest).
@@ -12,6 +14,59 @@ pub struct SweepSpec {
     pub axes: Vec<AxisSpec>,
     /// Refuse sweeps with more cases than this (default: the model's limit).
     pub max_cases: Option<u64>,
+    /// `grid` (default), `full-factorial`, `box-behnken`, `central-composite`,
+    /// `latin-hypercube` or `sobol` (Saltelli's sample).
+    pub design: Option<DesignKind>,
+    /// The design's factors.
+    #[serde(default)]
+    pub factors: Vec<FactorSpec>,
+    /// Centre points of a Box-Behnken or central composite design (default 1; a
+    /// deterministic model evaluates the centre once whatever this says).
+    pub center_points: Option<u32>,
+    /// Axial distance of a central composite design: "face", "rotatable", "spherical" or a
+    /// number (default "face").
+    pub alpha: Option<AlphaSpec>,
+    /// Levels per factor of a full factorial (default 3; a factor's `levels` overrides).
+    pub levels: Option<u32>,
+    /// Points of a Latin hypercube (default 10 per factor); base size N of a Sobol design
+    /// (default 64; rounded up to a power of two).
+    pub samples: Option<u64>,
+    /// Seed of a Latin hypercube or of the random run order (default 1).
+    pub seed: Option<u64>,
+    /// Latin hypercube criterion: "maximin" (best of 64 draws by the smallest distance) or
+    /// "none" (default "maximin").
+    pub criterion: Option<String>,
+    /// Sobol design: also the BA_j rows for second-order indices (default false).
+    pub second_order: Option<bool>,
+    /// Run order column: "standard" (default) or "random" (a seeded permutation, `run_order`).
+    pub order: Option<String>,
+}
+
+/// A central composite design's axial distance.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum AlphaSpec {
+    /// "face", "rotatable" or "spherical".
+    Named(String),
+    /// The distance in coded units.
+    Value(f64),
+}
+
+/// One factor of a design.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FactorSpec {
+    /// Dotted key of the scalar (as for axes).
+    pub key: String,
+    /// Value at coded -1.
+    pub low: f64,
+    /// Value at coded +1.
+    pub high: f64,
+    /// Code log(X) instead of X (low and high > 0).
+    #[serde(default)]
+    pub log: bool,
+    /// Levels of this factor in a full factorial.
+    pub levels: Option<u32>,
 }
 
 /// One axis: `values`, or `start`/`stop` with `step` or `count` (and `log` for a log range).
@@ -49,17 +104,108 @@ pub struct Axis<K> {
     pub log: bool,
 }
 
-/// The cases of a sweep: the grid spanned by its axes (one case without axes).
+/// One factor of a design: its key, its range and its coding.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Factor<K> {
+    /// The key as the user wrote it.
+    pub name: String,
+    /// Parsed key.
+    #[serde(skip)]
+    pub key: K,
+    /// Value at coded -1.
+    pub low: f64,
+    /// Value at coded +1.
+    pub high: f64,
+    /// Coded in log(X).
+    pub log: bool,
+}
+
+impl<K> Factor<K> {
+    /// The value at coded `x` (x = -1 at low, +1 at high; geometric with `log`).
+    pub fn decode(&self, x: f64) -> f64 {
+        let t = (x + 1.0) / 2.0;
+        if x == -1.0 {
+            return self.low;
+        }
+        if x == 1.0 {
+            return self.high;
+        }
+        // Rounded to 12 significant digits, as grid values are: the centre of a log-coded
+        // factor from 2e-8 to 8e-8 reads 4e-8, not 4.000000000000008e-8.
+        snap(if self.log {
+            (self.low.ln() + t * (self.high.ln() - self.low.ln())).exp()
+        } else {
+            self.low + t * (self.high - self.low)
+        })
+    }
+    /// The coded value of `v`.
+    pub fn encode(&self, v: f64) -> f64 {
+        if self.log {
+            2.0 * (v.ln() - self.low.ln()) / (self.high.ln() - self.low.ln()) - 1.0
+        } else {
+            2.0 * (v - self.low) / (self.high - self.low) - 1.0
+        }
+    }
+}
+
+/// The points of a design of experiments.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Design<K> {
+    /// Kind.
+    pub kind: DesignKind,
+    /// Factors.
+    pub factors: Vec<Factor<K>>,
+    /// Distinct points in standard order, coded.
+    pub points: Vec<Vec<f64>>,
+    /// Design rows each point stands for (centre replicates of a deterministic model are one
+    /// evaluation).
+    pub replicates: Vec<u32>,
+    /// Design rows (the design as a table would list them, replicates included).
+    pub rows: usize,
+    /// With `order = "random"`: each point's run number (1-based) in a seeded random order.
+    pub run_order: Option<Vec<usize>>,
+    /// The design's parameters as summary.json reports them.
+    pub info: serde_json::Value,
+}
+
+/// The cases of a sweep: the grid spanned by its axes (one case without axes), or the points
+/// of a design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Space<K> {
-    /// Axes; the first varies slowest.
+    /// Axes; the first varies slowest (empty for a design).
     pub axes: Vec<Axis<K>>,
+    /// The design, when the sweep is one.
+    pub design: Option<Design<K>>,
 }
 
 impl<K: Copy> Space<K> {
+    /// A grid.
+    pub fn grid(axes: Vec<Axis<K>>) -> Space<K> {
+        Space { axes, design: None }
+    }
+
     /// Number of cases (1 without axes).
     pub fn count(&self) -> usize {
-        self.axes.iter().map(|a| a.values.len()).product()
+        match &self.design {
+            Some(d) => d.points.len(),
+            None => self.axes.iter().map(|a| a.values.len()).product(),
+        }
+    }
+
+    /// The swept keys: the axes' or the factors' (name, key).
+    pub fn swept(&self) -> Vec<(&str, K)> {
+        match &self.design {
+            Some(d) => d.factors.iter().map(|f| (f.name.as_str(), f.key)).collect(),
+            None => self.axes.iter().map(|a| (a.name.as_str(), a.key)).collect(),
+        }
+    }
+
+    /// The swept values of case `idx`: the axes' values or the factors' decoded values.
+    pub fn swept_values(&self, idx: usize) -> Vec<f64> {
+        match &self.design {
+            Some(d) => d.factors.iter().zip(&d.points[idx]).map(|(f, &x)| f.decode(x)).collect(),
+            None => self.values(idx),
+        }
     }
 
     /// Axis indices of flat case `idx` (row-major: the last axis varies fastest).
@@ -84,8 +230,11 @@ impl<K: Copy> Space<K> {
         self.indices(idx).iter().zip(&self.axes).map(|(&i, a)| a.values[i]).collect()
     }
 
-    /// (key, value) of every axis at flat case `idx`.
+    /// (key, value) of every swept key at case `idx`.
     pub fn assignments(&self, idx: usize) -> Vec<(K, f64)> {
+        if self.design.is_some() {
+            return self.swept().into_iter().map(|(_, k)| k).zip(self.swept_values(idx)).collect();
+        }
         self.indices(idx).iter().zip(&self.axes).map(|(&i, a)| (a.key, a.values[i])).collect()
     }
 
@@ -94,9 +243,20 @@ impl<K: Copy> Space<K> {
         self.axes[k + 1..].iter().map(|a| a.values.len()).product()
     }
 
-    /// Names of the axes, in order.
+    /// Names of the grid axes, in order.
     pub fn names(&self) -> Vec<&str> {
         self.axes.iter().map(|a| a.name.as_str()).collect()
+    }
+
+    /// Drop every axis or factor whose key `pins` pins (an override of a swept quantity).
+    pub fn pin(&mut self, pins: &dyn Fn(&K) -> bool) -> Result<(), String> {
+        self.axes.retain(|a| !pins(&a.key));
+        if let Some(d) = &self.design {
+            if let Some(f) = d.factors.iter().find(|f| pins(&f.key)) {
+                return Err(format!("`{}` is a factor of the {} design; a design's factors cannot be pinned (remove the factor from the scene)", f.name, d.kind.as_str()));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -115,7 +275,10 @@ pub fn expand<K: Copy>(
     check: &dyn Fn(K, f64) -> Result<(), (Option<String>, String)>,
 ) -> Result<Space<K>, (String, String)> {
     let mut axes: Vec<Axis<K>> = vec![];
-    let Some(sw) = spec else { return Ok(Space { axes }) };
+    let Some(sw) = spec else { return Ok(Space::grid(axes)) };
+    if sw.design.is_some_and(|d| d != DesignKind::Grid) || !sw.factors.is_empty() {
+        return super::design::expand_design(sw, limit, parse_key, overlaps, check);
+    }
     // Size first (without expanding any axis), so that a huge sweep is refused at once.
     let mut cases: u64 = 1;
     for (ai, a) in sw.axes.iter().enumerate() {
@@ -151,7 +314,7 @@ pub fn expand<K: Copy>(
         }
         axes.push(Axis { name: a.key.clone(), key, values, log: a.log });
     }
-    Ok(Space { axes })
+    Ok(Space::grid(axes))
 }
 
 /// Round a grid value to 12 significant digits, so that 5e-7 * 60 reads 3e-5 rather than

@@ -7,8 +7,9 @@
 //! line/column ([`parse_toml`]) or the dotted key path.
 
 mod axes;
+pub mod design;
 
-pub use axes::{axis_len, axis_values, expand, Axis, AxisSpec, Space, SweepSpec};
+pub use axes::{axis_len, axis_values, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
 
 use crate::error::SceneError;
 use serde::{Deserialize, Serialize};

@@ -108,7 +108,8 @@ pub fn refine<M: Model>(scene: &Sweep<M>, opt: &RefineOptions, backend: &Backend
         return bad(format!("--coarse {} --keep {}", opt.coarse, opt.keep), "expected coarse >= 2 points per axis and keep >= 1".into());
     }
     if scene.space.axes.is_empty() {
-        return bad("refine".into(), format!("{}: the scene has no sweep axes to refine", scene.env.source));
+        let what = if scene.space.design.is_some() { "its sweep is a design, not a grid (refine walks a grid; fit the design with softsweep rsm)" } else { "the scene has no sweep axes to refine" };
+        return bad("refine".into(), format!("{}: {what}", scene.env.source));
     }
     let sizes: Vec<usize> = scene.space.axes.iter().map(|a| a.values.len()).collect();
     let d = sizes.len();

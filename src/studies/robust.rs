@@ -58,26 +58,7 @@ impl RobustOptions {
     }
 }
 
-/// Seeded uniform numbers in [0, 1) (splitmix64).
-#[derive(Debug, Clone)]
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    /// Next number in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Standard normal (Box-Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.next_f64();
-        let v = self.next_f64();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
+pub use crate::rng::SplitMix;
 
 /// Summary statistics of J_vol over the draws that have an objective.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -450,11 +431,11 @@ pub fn write_rank(scene: &Sweep<RobotModel>, opt: &RobustOptions, rk: &RankOptio
     let n = scene.model.base.n();
     let q = format!("p{}", fmt_f64(100.0 * rk.quantile));
     let loco = scene.model.base.locomotion.is_some();
-    let axes = &scene.space.axes;
+    let swept = scene.space.swept();
     write_atomic(&dir.join("rank.csv"), |w| {
         let mut cw = csv::Writer::from_writer(w);
         let mut h = vec!["rank".to_string(), "case".into()];
-        h.extend(axes.iter().map(|a| a.name.clone()));
+        h.extend(swept.iter().map(|(name, _)| name.to_string()));
         h.extend((1..=n).map(|i| format!("k{i}")));
         h.extend(["nominal_j_vol", "nominal_rank", &format!("score_{q}"), "mean", "std", "p5", "p50", "p95", "failed_draws"].map(String::from));
         if loco {
@@ -465,7 +446,7 @@ pub fn write_rank(scene: &Sweep<RobotModel>, opt: &RobustOptions, rk: &RankOptio
         for (j, d) in r.designs.iter().enumerate() {
             let p = scene.model.params_at(&scene.space, d.case);
             let mut row = vec![(j + 1).to_string(), d.case.to_string()];
-            row.extend(scene.space.values(d.case).into_iter().map(fmt_f64));
+            row.extend(scene.space.swept_values(d.case).into_iter().map(fmt_f64));
             row.extend((0..n).map(|i| fmt_f64(p.k(i))));
             row.push(fmt_f64(d.nominal));
             row.push(d.nominal_rank.to_string());
@@ -486,8 +467,8 @@ pub fn write_rank(scene: &Sweep<RobotModel>, opt: &RobustOptions, rk: &RankOptio
     let design = |d: &RankedDesign| {
         let mut m = serde_json::Map::new();
         m.insert("case".into(), serde_json::json!(d.case));
-        for (a, v) in axes.iter().zip(scene.space.values(d.case)) {
-            m.insert(a.name.clone(), serde_json::json!(v));
+        for ((name, _), v) in swept.iter().zip(scene.space.swept_values(d.case)) {
+            m.insert(name.to_string(), serde_json::json!(v));
         }
         m.insert("nominal_j_vol".into(), serde_json::json!(d.nominal));
         m.insert("nominal_rank".into(), serde_json::json!(d.nominal_rank));

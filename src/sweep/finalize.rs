@@ -248,6 +248,19 @@ pub fn finalize<M: Model>(
         "on_failure": fin.on_failure.as_str(),
         "gpu_kernel_s": fin.gpu_kernel_s,
     });
+    if let Some(d) = &sw.space.design {
+        let mut info = d.info.clone();
+        info["factors"] = json!(d
+            .factors
+            .iter()
+            .map(|f| json!({ "key": f.name, "canonical": sw.model.canonical(f.key), "unit": sw.model.unit(f.key), "low": f.low, "high": f.high, "log": f.log, "coded_column": format!("x_{}", f.name) }))
+            .collect::<Vec<_>>());
+        let reps: u32 = d.replicates.iter().filter(|r| **r > 1).map(|r| r - 1).sum();
+        if reps > 0 {
+            info["replicates_note"] = json!(format!("{reps} replicate rows of the design (its centre points) are one evaluation each of a deterministic model: results.csv has one row per distinct point with its `replicates` count"));
+        }
+        s["design"] = info;
+    }
     if sw.env.output.best > 0 {
         s["best_k"] = json!(top.iter().map(|t| t.json.clone()).collect::<Vec<_>>());
     }
@@ -309,6 +322,8 @@ fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<
                 title: if v.note.is_empty() { format!("{label} - {}", sw.env.name) } else { format!("{label} at {}", v.note) },
                 optimum,
                 optimum_label: format!("{} {metric}", if sense == Sense::Maximize { "max" } else { "min" }),
+                marks: vec![],
+                marks_label: String::new(),
             };
             let png = format!("heatmap-{name}{}.png", v.suffix);
             let cv = heatmap(&hm);

@@ -58,6 +58,11 @@ impl<M: Model> Sweep<M> {
             model.check_metric(m).map_err(|e| inv(format!("output.heatmaps[{}]", k + 1), e))?;
         }
         check_slices(&env.output.slices, &space.names()).map_err(|(k, m)| inv(k, m))?;
+        // A design's runs are few and are what `rsm` and `sobol` read: always written.
+        let mut env = env;
+        if space.design.is_some() {
+            env.output.results = true;
+        }
         Ok(Sweep { model, env, space, options: ModelOptions::default(), sets: vec![], stem: stem.to_string() })
     }
 
@@ -94,7 +99,7 @@ impl<M: Model> Sweep<M> {
             let mut b = self.model.base().clone();
             self.model.set(&mut b, key, v);
             *self.model.base_mut() = b;
-            self.space.axes.retain(|a| !M::overlaps(&a.key, &key));
+            self.space.pin(&|k| M::overlaps(k, &key)).map_err(err)?;
         }
         self.model.validate_base().map_err(|e| Error::Override {
             arg: sets.iter().map(|s| format!("--set {s}")).collect::<Vec<_>>().join(" "),
@@ -123,10 +128,21 @@ impl<M: Model> Sweep<M> {
         self.model.evaluate(&self.space, crate::model::Cases::List(idx), &backend.eval(&|_| {}))
     }
 
-    /// The results header: `case`, `i_<axis>` per axis, then the model's columns.
+    /// The results header: `case`, then `i_<axis>` per axis of a grid, or for a design
+    /// `x_<factor>` (coded), `replicates` and with a random order `run_order`; then the
+    /// model's columns.
     pub fn header(&self) -> Vec<Column> {
         let mut h = vec![Column::new("case", Kind::Int, true)];
-        h.extend(self.space.axes.iter().map(|a| Column::new(format!("i_{}", a.name), Kind::Int, false)));
+        match &self.space.design {
+            None => h.extend(self.space.axes.iter().map(|a| Column::new(format!("i_{}", a.name), Kind::Int, false))),
+            Some(d) => {
+                h.extend(d.factors.iter().map(|f| Column::new(format!("x_{}", f.name), Kind::Float, true)));
+                h.push(Column::new("replicates", Kind::Int, false));
+                if d.run_order.is_some() {
+                    h.push(Column::new("run_order", Kind::Int, false));
+                }
+            }
+        }
         h.extend(self.model.columns(&self.space));
         h
     }
@@ -134,7 +150,16 @@ impl<M: Model> Sweep<M> {
     /// The results row of case `idx`.
     pub fn row(&self, idx: usize, o: &M::Outcome) -> Vec<Cell> {
         let mut r = vec![Cell::Int(idx as i64)];
-        r.extend(self.space.indices(idx).into_iter().map(|i| Cell::Int(i as i64)));
+        match &self.space.design {
+            None => r.extend(self.space.indices(idx).into_iter().map(|i| Cell::Int(i as i64))),
+            Some(d) => {
+                r.extend(d.points[idx].iter().map(|x| Cell::Float(*x)));
+                r.push(Cell::Int(d.replicates[idx] as i64));
+                if let Some(ro) = &d.run_order {
+                    r.push(Cell::Int(ro[idx] as i64));
+                }
+            }
+        }
         self.model.row(&self.space, idx, o, &mut r);
         r
     }
@@ -148,12 +173,14 @@ impl<M: Model> Sweep<M> {
     /// and options, the axes, precision, backend, chunk size and failure policy).
     pub fn identity(&self, precision: Precision, backend: &str, chunk: usize, policy: FailurePolicy) -> String {
         let axes: Vec<serde_json::Value> = self.space.axes.iter().map(|a| serde_json::json!({ "name": a.name, "canonical": self.model.canonical(a.key), "values": a.values, "log": a.log })).collect();
+        let design = self.space.design.as_ref().map(|d| serde_json::json!({ "kind": d.kind.as_str(), "factors": d.factors, "points": d.points, "replicates": d.replicates, "run_order": d.run_order }));
         let v = serde_json::json!({
             "version": env!("CARGO_PKG_VERSION"),
             "model": M::NAME,
             "scene": self.model.identity(),
             "output": self.env.output,
             "axes": axes,
+            "design": design,
             "precision": precision.as_str(),
             "backend": backend,
             "chunk": chunk,

@@ -206,6 +206,11 @@ impl Views {
         use crate::scene::DefaultView;
         let out = &sw.env.output;
         let d = sw.space.axes.len();
+        if sw.space.design.is_some() {
+            // A design has no 2-D grid to draw (softsweep rsm draws fitted surfaces).
+            let skipped = if out.heatmaps.is_empty() || best.is_some() { vec![] } else { vec!["heatmaps not drawn: a design has no grid (use softsweep rsm for fitted surfaces)".to_string()] };
+            return Views { metrics: out.heatmaps.clone(), views: vec![], skipped };
+        }
         let mut specs: Vec<(usize, usize, BTreeMap<String, f64>, String, bool)> = vec![];
         let named = |s: &crate::scene::SliceSpec| {
             let r = sw.space.axes.iter().position(|a| a.name == s.rows).expect("validated slice");

@@ -201,6 +201,13 @@ impl Model for FreeModel {
     fn evaluate(&self, space: &Space<FreeKey>, cases: Cases, ev: &Eval) -> Result<Vec<FreeOutcome>, Error> {
         let b = &self.scene.base;
         let o = &self.scene.objective;
+        if space.design.is_some() {
+            // A design's points have no slot tables: the CPU reference per point.
+            if ev.gpu.is_some() {
+                return Err(Error::Unsupported("--backend gpu: the FREE kernel indexes a grid; a FREE design runs on the CPU (--backend cpu)".into()));
+            }
+            return Ok(crate::model::cpu_each(cases, ev.progress, |i| self.eval_at(space, i, ev.precision)));
+        }
         match ev.gpu {
             Some(g) => Ok(gpu::evaluate(g, space, b, o, cases, ev.precision == Precision::F64, ev.progress)?),
             None => Ok(match ev.precision {

@@ -17,7 +17,7 @@ use crate::scene::Space;
 /// The columns for a scene with `n` segments.
 pub fn columns(space: &Space<Key>, base: &Params, out: &OutputSpec) -> Vec<Column> {
     let n = base.n();
-    let mut h: Vec<Column> = space.axes.iter().map(|a| Column::new(a.name.clone(), Kind::Float, true)).collect();
+    let mut h: Vec<Column> = space.swept().iter().map(|(name, _)| Column::new(*name, Kind::Float, true)).collect();
     h.extend((1..=n).map(|i| Column::new(format!("k{i}"), Kind::Float, true)));
     for c in ["j_vol", "v_fwd", "v_rev", "t_b", "t_c", "t_e", "t_f"] {
         h.push(Column::new(c, Kind::Float, true));

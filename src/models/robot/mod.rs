@@ -218,7 +218,7 @@ impl Model for RobotModel {
     }
     fn row(&self, space: &Space<Key>, idx: usize, o: &Outcome, out: &mut Vec<Cell>) {
         let p = self.params_at(space, idx);
-        columns::row(&space.values(idx), &p, o, &self.output, out)
+        columns::row(&space.swept_values(idx), &p, o, &self.output, out)
     }
     fn metrics(&self) -> &'static [&'static str] {
         METRICS

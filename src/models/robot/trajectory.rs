@@ -55,6 +55,8 @@ pub fn write(dir: &Path, scene_name: &str, p: &Params, o: &Outcome, samples: &[S
         x_label: if all_cycles { "t (s)".into() } else { "t in the steady cycle (s)".into() },
         y_label: "V (volume coefficient)".into(),
         title: format!("{scene_name}: J_vol {:.4}, {}", o.j_vol, o.status.as_str()),
+        points: vec![],
+        points_label: String::new(),
     };
     let cv = plot::line_plot(&lp);
     write_atomic(&dir.join("trajectory.png"), |w| cv.write_png(w))?;

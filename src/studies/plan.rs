@@ -1,0 +1,67 @@
+//! A design without a model (`softsweep design`): the runs of a `[sweep]` design section over
+//! any named factors, written as a CSV for experiments or simulations run elsewhere (an FEM
+//! per run, as seeds 001 and 002 do). Their results, added as columns, go to `softsweep rsm
+//! FILE.csv --factors ...`.
+
+use crate::error::{Error, SceneError};
+use crate::output::atomic::write_atomic;
+use crate::output::fmt_f64;
+use crate::scene::{expand, Design, SweepSpec};
+use std::path::Path;
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanFile {
+    #[allow(dead_code)]
+    name: Option<String>,
+    #[allow(dead_code)]
+    description: Option<String>,
+    sweep: SweepSpec,
+}
+
+/// The design of a file holding a `[sweep]` section with a design and its factors (any keys).
+pub fn load(path: &Path) -> Result<Design<usize>, Error> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { file: file.clone(), source })?;
+    let pf: PlanFile = crate::scene::parse_toml(&text, &file)?;
+    let inv = |key: String, message: String| Error::Scene(SceneError::Invalid { file: file.clone(), key, message });
+    if pf.sweep.factors.is_empty() {
+        return Err(inv("sweep.factors".into(), "a design file needs [sweep] design = \"...\" and [[sweep.factors]] (key, low, high)".into()));
+    }
+    let names: Vec<String> = pf.sweep.factors.iter().map(|f| f.key.clone()).collect();
+    let space = expand(
+        Some(&pf.sweep),
+        1 << 24,
+        &|k| names.iter().position(|n| n == k).ok_or_else(|| format!("unknown factor `{k}`")),
+        &|a, b| a == b,
+        &|_, _| Ok(()),
+    )
+    .map_err(|(k, m)| inv(k, m))?;
+    space.design.ok_or_else(|| inv("sweep.design".into(), "expected a design (full-factorial, box-behnken, central-composite, latin-hypercube or sobol)".into()))
+}
+
+/// Write the design: `case` (standard order), `run_order` (with `order = "random"`),
+/// `replicates`, the coded `x_<factor>` and the actual `<factor>` columns.
+pub fn write(path: &Path, d: &Design<usize>) -> Result<(), Error> {
+    write_atomic(path, |w| {
+        let mut h = vec!["case".to_string()];
+        if d.run_order.is_some() {
+            h.push("run_order".into());
+        }
+        h.push("replicates".into());
+        h.extend(d.factors.iter().map(|f| format!("x_{}", f.name)));
+        h.extend(d.factors.iter().map(|f| f.name.clone()));
+        writeln!(w, "{}", h.join(","))?;
+        for (i, p) in d.points.iter().enumerate() {
+            let mut r = vec![i.to_string()];
+            if let Some(o) = &d.run_order {
+                r.push(o[i].to_string());
+            }
+            r.push(d.replicates[i].to_string());
+            r.extend(p.iter().map(|&x| fmt_f64(x)));
+            r.extend(d.factors.iter().zip(p).map(|(f, &x)| fmt_f64(f.decode(x))));
+            writeln!(w, "{}", r.join(","))?;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,319 @@
+//! Sobol sensitivity indices of a Saltelli design (`softsweep sobol`), in SALib's conventions
+//! (`SALib.analyze.sobol.analyze`): the output is standardised, first-order indices by Saltelli
+//! et al. (2010, Comput. Phys. Commun. 181, 259, eq. (b) of Table 2), total indices by Jansen
+//! (1999, same table, eq. (f)), second-order by Saltelli (2002, Comput. Phys. Commun. 145, 280),
+//! each with a bootstrap confidence interval half-width Z_{(1+c)/2} x the standard deviation
+//! (ddof 1) of the index over resamples of the N base points.
+
+use crate::error::Error;
+use crate::output::atomic::{write_atomic, write_json_atomic};
+use crate::output::fmt_f64;
+use crate::output::plot::{Canvas, BLACK};
+use crate::rng::SplitMix;
+use std::path::Path;
+
+/// One factor's indices.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FactorIndices {
+    /// Factor.
+    pub factor: String,
+    /// First-order index.
+    pub s1: f64,
+    /// Half-width of its confidence interval.
+    pub s1_conf: f64,
+    /// Total index.
+    pub st: f64,
+    /// Half-width of its confidence interval.
+    pub st_conf: f64,
+}
+
+/// A second-order index.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PairIndex {
+    /// First factor.
+    pub a: String,
+    /// Second factor.
+    pub b: String,
+    /// S_ab.
+    pub s2: f64,
+    /// Half-width of its confidence interval.
+    pub s2_conf: f64,
+}
+
+/// Indices of one response.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SobolIndices {
+    /// Response.
+    pub response: String,
+    /// Base points used (N).
+    pub n: usize,
+    /// Base points dropped because a row of theirs has no value (by status).
+    pub dropped: std::collections::BTreeMap<String, usize>,
+    /// Per factor.
+    pub first_and_total: Vec<FactorIndices>,
+    /// Second order (with `second_order`).
+    pub second: Vec<PairIndex>,
+    /// Bootstrap resamples.
+    pub resamples: usize,
+    /// Confidence level.
+    pub conf_level: f64,
+    /// Seed of the resampling.
+    pub seed: u64,
+    /// What the numbers mean where base points were dropped.
+    pub note: Option<String>,
+}
+
+/// Options of the estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct SobolOptions {
+    /// Bootstrap resamples (SALib's default 100).
+    pub resamples: usize,
+    /// Confidence level (0.95).
+    pub conf_level: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for SobolOptions {
+    fn default() -> Self {
+        SobolOptions { resamples: 100, conf_level: 0.95, seed: 1 }
+    }
+}
+
+/// The blocks of one base point: A, AB_j, BA_j, B.
+struct Blocks {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    ab: Vec<Vec<f64>>,
+    ba: Vec<Vec<f64>>,
+}
+
+fn var_pop(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64
+}
+
+fn mean(it: impl Iterator<Item = f64>, n: usize) -> f64 {
+    it.sum::<f64>() / n as f64
+}
+
+/// Estimators over the base points `idx` (a bootstrap resample or 0..N).
+fn estimate(bl: &Blocks, idx: &[usize], d: usize, second: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = idx.len();
+    let y: Vec<f64> = idx.iter().map(|&i| bl.a[i]).chain(idx.iter().map(|&i| bl.b[i])).collect();
+    let var = var_pop(&y);
+    let ok = var > f64::EPSILON;
+    let div = |x: f64| if ok { x / var } else { 0.0 };
+    let s1: Vec<f64> = (0..d).map(|j| div(mean(idx.iter().map(|&i| bl.b[i] * (bl.ab[j][i] - bl.a[i])), n))).collect();
+    let st: Vec<f64> = (0..d).map(|j| div(0.5 * mean(idx.iter().map(|&i| (bl.a[i] - bl.ab[j][i]).powi(2)), n))).collect();
+    let mut s2 = vec![];
+    if second {
+        for j in 0..d {
+            for k in j + 1..d {
+                let vjk = div(mean(idx.iter().map(|&i| bl.ba[j][i] * bl.ab[k][i] - bl.a[i] * bl.b[i]), n));
+                s2.push(vjk - s1[j] - s1[k]);
+            }
+        }
+    }
+    (s1, st, s2)
+}
+
+fn sd1(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt()
+}
+
+/// Indices of outputs `y` of a Saltelli design in SALib's row order (per base point A,
+/// AB_1..AB_d, [BA_1..BA_d], B), with `status[i]` naming why row i has no value where it is
+/// not finite. Base points with a missing row are dropped and counted.
+pub fn indices(response: &str, factors: &[String], y: &[f64], status: &[String], second: bool, opt: SobolOptions) -> Result<SobolIndices, String> {
+    let d = factors.len();
+    let per = if second { 2 * d + 2 } else { d + 2 };
+    if y.is_empty() || !y.len().is_multiple_of(per) {
+        return Err(format!("{} rows are not a Saltelli design of {d} factors ({per} rows per base point{})", y.len(), if second { ", second order" } else { "" }));
+    }
+    let mut dropped = std::collections::BTreeMap::new();
+    let mut keep: Vec<usize> = vec![];
+    for p in 0..y.len() / per {
+        match (p * per..(p + 1) * per).find(|&r| !y[r].is_finite()) {
+            Some(r) => *dropped.entry(status.get(r).cloned().unwrap_or_else(|| "no value".into())).or_insert(0) += 1,
+            None => keep.push(p),
+        }
+    }
+    let n = keep.len();
+    if n < 2 {
+        return Err(format!("{n} complete base points; at least 2 are needed"));
+    }
+    // Standardise over the complete rows, as SALib does (population standard deviation).
+    let rows: Vec<f64> = keep.iter().flat_map(|&p| y[p * per..(p + 1) * per].iter().copied()).collect();
+    let m = rows.iter().sum::<f64>() / rows.len() as f64;
+    let sd = var_pop(&rows).sqrt();
+    let z = |v: f64| if sd > 0.0 { (v - m) / sd } else { 0.0 };
+    let at = |p: usize, off: usize| z(y[keep[p] * per + off]);
+    let bl = Blocks {
+        a: (0..n).map(|p| at(p, 0)).collect(),
+        b: (0..n).map(|p| at(p, per - 1)).collect(),
+        ab: (0..d).map(|j| (0..n).map(|p| at(p, 1 + j)).collect()).collect(),
+        ba: if second { (0..d).map(|j| (0..n).map(|p| at(p, 1 + d + j)).collect()).collect() } else { vec![] },
+    };
+    let all: Vec<usize> = (0..n).collect();
+    let (s1, st, s2) = estimate(&bl, &all, d, second);
+    let mut rng = SplitMix(opt.seed);
+    let mut r1 = vec![vec![]; d];
+    let mut rt = vec![vec![]; d];
+    let mut r2 = vec![vec![]; s2.len()];
+    for _ in 0..opt.resamples {
+        let idx: Vec<usize> = (0..n).map(|_| ((rng.next_f64() * n as f64) as usize).min(n - 1)).collect();
+        let (a, b, c) = estimate(&bl, &idx, d, second);
+        for j in 0..d {
+            r1[j].push(a[j]);
+            rt[j].push(b[j]);
+        }
+        for (q, v) in c.into_iter().enumerate() {
+            r2[q].push(v);
+        }
+    }
+    let zq = statrs::distribution::ContinuousCDF::inverse_cdf(&statrs::distribution::Normal::standard(), 0.5 + opt.conf_level / 2.0);
+    let conf = |v: &[f64]| if v.len() > 1 { zq * sd1(v) } else { f64::NAN };
+    let first_and_total = (0..d).map(|j| FactorIndices { factor: factors[j].clone(), s1: s1[j], s1_conf: conf(&r1[j]), st: st[j], st_conf: conf(&rt[j]) }).collect();
+    let mut second_idx = vec![];
+    let mut q = 0;
+    if second {
+        for j in 0..d {
+            for k in j + 1..d {
+                second_idx.push(PairIndex { a: factors[j].clone(), b: factors[k].clone(), s2: s2[q], s2_conf: conf(&r2[q]) });
+                q += 1;
+            }
+        }
+    }
+    let lost: usize = dropped.values().sum();
+    let note = (lost > 0).then(|| {
+        format!(
+            "{lost} of {} base points were dropped (a run without a value): the indices are those of the response over the remaining {n}, which are not a uniform sample of the factor box where the failures cluster",
+            lost + n
+        )
+    });
+    Ok(SobolIndices { response: response.into(), n, dropped, first_and_total, second: second_idx, resamples: opt.resamples, conf_level: opt.conf_level, seed: opt.seed, note })
+}
+
+fn bad(file: &Path, message: String) -> Error {
+    Error::Data { file: file.display().to_string(), line: None, message }
+}
+
+/// Read a Sobol run folder and estimate the indices of each response. Rows whose status is
+/// not `ok` (or one of `accept`) count as missing, as rows without a value do: a censored case
+/// (J_vol = 0 for a robot that misses its events) is not an output of the model.
+pub fn from_run(dir: &Path, responses: &[String], accept: &[String], opt: SobolOptions) -> Result<Vec<SobolIndices>, Error> {
+    let sp = dir.join("summary.json");
+    let text = std::fs::read_to_string(&sp).map_err(|e| bad(&sp, format!("cannot read the run's summary: {e}")))?;
+    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(&sp, format!("unreadable summary: {e}")))?;
+    let design = &s["design"];
+    if design["kind"].as_str() != Some("sobol") {
+        return Err(bad(&sp, format!("the run is not a Sobol design (design = {}); run a scene with [sweep] design = \"sobol\"", design["kind"].as_str().unwrap_or("grid"))));
+    }
+    let factors: Vec<String> = design["factors"].as_array().map(|a| a.iter().filter_map(|f| f["key"].as_str().map(String::from)).collect()).unwrap_or_default();
+    let second = design["second_order"].as_bool().unwrap_or(false);
+    let rp = dir.join("results.csv");
+    let mut rd = csv::Reader::from_path(&rp).map_err(|e| bad(&rp, format!("cannot read: {e}")))?;
+    let cols: Vec<String> = rd.headers().map_err(|e| bad(&rp, e.to_string()))?.iter().map(String::from).collect();
+    let col = |n: &str| cols.iter().position(|c| c == n);
+    let case_c = col("case").ok_or_else(|| bad(&rp, "no `case` column".into()))?;
+    let status_c = col("status");
+    let mut rows: Vec<(usize, Vec<String>)> = vec![];
+    for (i, r) in rd.records().enumerate() {
+        let r = r.map_err(|e| Error::Data { file: rp.display().to_string(), line: Some(i + 2), message: e.to_string() })?;
+        let case = r[case_c].parse::<usize>().map_err(|_| Error::Data { file: rp.display().to_string(), line: Some(i + 2), message: format!("case: expected an integer, got `{}`", &r[case_c]) })?;
+        rows.push((case, r.iter().map(String::from).collect()));
+    }
+    // The estimators need the design's standard order.
+    rows.sort_by_key(|r| r.0);
+    let expect = design["rows"].as_u64().unwrap_or(rows.len() as u64) as usize;
+    if rows.len() != expect || rows.iter().enumerate().any(|(i, r)| r.0 != i) {
+        return Err(bad(&rp, format!("{} rows; a complete Sobol run has cases 0..{} (merge the shards first)", rows.len(), expect)));
+    }
+    let mut out = vec![];
+    for resp in responses {
+        let c = col(resp).ok_or_else(|| bad(&rp, format!("no response column `{resp}`; the columns are {}", cols.join(", "))))?;
+        let st: Vec<String> = rows.iter().map(|r| status_c.map(|s| r.1[s].clone()).unwrap_or_else(|| "no value".into())).collect();
+        let y: Vec<f64> = rows
+            .iter()
+            .zip(&st)
+            .map(|(r, s)| if status_c.is_none() || s == "ok" || accept.contains(s) { r.1[c].parse::<f64>().unwrap_or(f64::NAN) } else { f64::NAN })
+            .collect();
+        out.push(indices(resp, &factors, &y, &st, second, opt).map_err(|m| bad(&rp, format!("response `{resp}`: {m}")))?);
+    }
+    Ok(out)
+}
+
+/// Write sobol.csv, sobol.json and sobol-<response>.png (bars of S1 and ST with their
+/// intervals); returns the file names.
+pub fn write(out: &Path, all: &[SobolIndices]) -> Result<Vec<String>, Error> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Output { path: out.to_path_buf(), source })?;
+    let mut files = vec!["sobol.csv".to_string()];
+    write_atomic(&out.join("sobol.csv"), |w| {
+        writeln!(w, "response,index,factor,value,conf")?;
+        for s in all {
+            for f in &s.first_and_total {
+                writeln!(w, "{},S1,{},{},{}", s.response, f.factor, fmt_f64(f.s1), fmt_f64(f.s1_conf))?;
+                writeln!(w, "{},ST,{},{},{}", s.response, f.factor, fmt_f64(f.st), fmt_f64(f.st_conf))?;
+            }
+            for p in &s.second {
+                writeln!(w, "{},S2,{}:{},{},{}", s.response, p.a, p.b, fmt_f64(p.s2), fmt_f64(p.s2_conf))?;
+            }
+        }
+        Ok(())
+    })?;
+    for s in all {
+        let name = format!("sobol-{}.png", s.response.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect::<String>());
+        let cv = bars(s);
+        write_atomic(&out.join(&name), |w| cv.write_png(w))?;
+        files.push(name);
+    }
+    files.push("sobol.json".into());
+    write_json_atomic(&out.join("sobol.json"), &serde_json::json!({ "indices": all, "files": files, "conventions": "SALib.analyze.sobol: standardised output; S1 Saltelli 2010, ST Jansen 1999, S2 Saltelli 2002; conf = half-width Z * bootstrap sd (ddof 1)" }))?;
+    Ok(files)
+}
+
+/// A bar chart of S1 and ST per factor with their intervals.
+fn bars(s: &SobolIndices) -> Canvas {
+    let (w, h) = (900usize, 560usize);
+    let mut cv = Canvas::new(w, h);
+    let (left, top, pw, ph) = (80i64, 60i64, w as i64 - 80 - 160, h as i64 - 60 - 120);
+    let hi = s.first_and_total.iter().map(|f| (f.st + f.st_conf.max(0.0)).max(f.s1 + f.s1_conf.max(0.0))).fold(1.0f64, f64::max);
+    let lo = s.first_and_total.iter().map(|f| (f.s1 - f.s1_conf.max(0.0)).min(f.st - f.st_conf.max(0.0))).fold(0.0f64, f64::min);
+    let py = |v: f64| top + ph - ((v - lo) / (hi - lo) * ph as f64).round() as i64;
+    for t in crate::output::plot::nice_ticks(lo, hi) {
+        cv.line(left, py(t), left + pw, py(t), [230, 230, 230], 1, 0);
+        let l = crate::output::plot::tick_label(t);
+        cv.text(left - 8 - Canvas::text_width(&l, 1), py(t) - 4, &l, 1, BLACK);
+    }
+    let colours = [[68, 119, 170], [238, 102, 119]];
+    let d = s.first_and_total.len().max(1) as i64;
+    let slot = pw / d;
+    for (i, f) in s.first_and_total.iter().enumerate() {
+        let x0 = left + i as i64 * slot;
+        for (k, (v, c)) in [(f.s1, f.s1_conf), (f.st, f.st_conf)].into_iter().enumerate() {
+            let bx = x0 + slot / 6 + k as i64 * slot / 3;
+            let bw = slot / 3 - 4;
+            let (ya, yb) = (py(v.max(0.0).min(hi)), py(0.0f64.max(lo)));
+            cv.rect(bx, ya.min(yb), bx + bw, ya.max(yb), colours[k]);
+            if c.is_finite() {
+                let xm = bx + bw / 2;
+                cv.line(xm, py(v - c), xm, py(v + c), BLACK, 1, 0);
+                cv.line(xm - 5, py(v - c), xm + 5, py(v - c), BLACK, 1, 0);
+                cv.line(xm - 5, py(v + c), xm + 5, py(v + c), BLACK, 1, 0);
+            }
+        }
+        let l = &f.factor;
+        cv.text(x0 + slot / 2 - Canvas::text_width(l, 1) / 2, top + ph + 10, l, 1, BLACK);
+    }
+    cv.line(left, py(0.0f64.max(lo)), left + pw, py(0.0f64.max(lo)), BLACK, 1, 0);
+    cv.line(left, top, left, top + ph, BLACK, 1, 0);
+    for (k, label) in ["S1 (first order)", "ST (total)"].iter().enumerate() {
+        let ly = top + 10 + k as i64 * 20;
+        cv.rect(left + pw + 12, ly, left + pw + 26, ly + 12, colours[k]);
+        cv.text(left + pw + 32, ly + 2, label, 1, BLACK);
+    }
+    cv.text(left, 20, &format!("Sobol indices of {} (N = {}, {}% intervals)", s.response, s.n, (s.conf_level * 100.0).round()), 2, BLACK);
+    cv
+}
