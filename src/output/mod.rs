@@ -22,6 +22,12 @@ pub fn fmt_f64(v: f64) -> String {
     }
 }
 
+/// A name as a safe part of a file name: ASCII letters, digits, `_` and `-` kept, anything
+/// else (`.` of dotted keys, `/`, spaces) as `_`.
+pub fn file_safe(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
+}
+
 /// An optional number: empty when absent.
 pub fn fmt_opt(v: Option<f64>) -> String {
     v.map(fmt_f64).unwrap_or_default()

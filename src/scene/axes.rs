@@ -42,6 +42,14 @@ pub struct SweepSpec {
     pub order: Option<String>,
 }
 
+impl SweepSpec {
+    /// The keys this section sweeps: its axes' or its design factors' (a model checks its
+    /// scene against these, whatever the sweep's kind).
+    pub fn swept_keys(&self) -> impl Iterator<Item = &str> {
+        self.axes.iter().map(|a| a.key.as_str()).chain(self.factors.iter().map(|f| f.key.as_str()))
+    }
+}
+
 /// A central composite design's axial distance.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(untagged)]
@@ -120,31 +128,42 @@ pub struct Factor<K> {
     pub log: bool,
 }
 
+/// The actual value at coded `x` of a factor from `low` (x = -1) to `high` (x = +1), linear in
+/// X or, with `log`, in ln X (the coding of designs and of response surfaces).
+pub fn decode_coded(low: f64, high: f64, log: bool, x: f64) -> f64 {
+    let t = (x + 1.0) / 2.0;
+    if log {
+        (low.ln() + t * (high.ln() - low.ln())).exp()
+    } else {
+        low + t * (high - low)
+    }
+}
+
+/// The coded value of `v` (inverse of [`decode_coded`]).
+pub fn encode_coded(low: f64, high: f64, log: bool, v: f64) -> f64 {
+    if log {
+        2.0 * (v.ln() - low.ln()) / (high.ln() - low.ln()) - 1.0
+    } else {
+        2.0 * (v - low) / (high - low) - 1.0
+    }
+}
+
 impl<K> Factor<K> {
-    /// The value at coded `x` (x = -1 at low, +1 at high; geometric with `log`).
+    /// The value at coded `x` (x = -1 at low, +1 at high; geometric with `log`), exact at the
+    /// ends and rounded to 12 significant digits between, as grid values are: the centre of a
+    /// log-coded factor from 2e-8 to 8e-8 reads 4e-8, not 4.000000000000008e-8.
     pub fn decode(&self, x: f64) -> f64 {
-        let t = (x + 1.0) / 2.0;
         if x == -1.0 {
             return self.low;
         }
         if x == 1.0 {
             return self.high;
         }
-        // Rounded to 12 significant digits, as grid values are: the centre of a log-coded
-        // factor from 2e-8 to 8e-8 reads 4e-8, not 4.000000000000008e-8.
-        snap(if self.log {
-            (self.low.ln() + t * (self.high.ln() - self.low.ln())).exp()
-        } else {
-            self.low + t * (self.high - self.low)
-        })
+        snap(decode_coded(self.low, self.high, self.log, x))
     }
     /// The coded value of `v`.
     pub fn encode(&self, v: f64) -> f64 {
-        if self.log {
-            2.0 * (v.ln() - self.low.ln()) / (self.high.ln() - self.low.ln()) - 1.0
-        } else {
-            2.0 * (v - self.low) / (self.high - self.low) - 1.0
-        }
+        encode_coded(self.low, self.high, self.log, v)
     }
 }
 

@@ -9,7 +9,7 @@
 mod axes;
 pub mod design;
 
-pub use axes::{axis_len, axis_values, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
+pub use axes::{axis_len, axis_values, decode_coded, encode_coded, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
 
 use crate::error::SceneError;
 use serde::{Deserialize, Serialize};

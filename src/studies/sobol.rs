@@ -10,6 +10,7 @@ use crate::output::atomic::{write_atomic, write_json_atomic};
 use crate::output::fmt_f64;
 use crate::output::plot::{Canvas, BLACK};
 use crate::rng::SplitMix;
+use crate::studies::rsm::data::Data;
 use std::path::Path;
 
 /// One factor's indices.
@@ -205,41 +206,39 @@ fn bad(file: &Path, message: String) -> Error {
 /// (J_vol = 0 for a robot that misses its events) is not an output of the model.
 pub fn from_run(dir: &Path, responses: &[String], accept: &[String], opt: SobolOptions) -> Result<Vec<SobolIndices>, Error> {
     let sp = dir.join("summary.json");
-    let text = std::fs::read_to_string(&sp).map_err(|e| bad(&sp, format!("cannot read the run's summary: {e}")))?;
-    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(&sp, format!("unreadable summary: {e}")))?;
-    let design = &s["design"];
+    if !dir.is_dir() {
+        return Err(bad(dir, "expected a run folder (results.csv and summary.json) of a scene with [sweep] design = \"sobol\"".into()));
+    }
+    let data = Data::read(dir, &[])?;
+    let design = data.design.clone().unwrap_or_default();
     if design["kind"].as_str() != Some("sobol") {
         return Err(bad(&sp, format!("the run is not a Sobol design (design = {}); run a scene with [sweep] design = \"sobol\"", design["kind"].as_str().unwrap_or("grid"))));
     }
-    let factors: Vec<String> = design["factors"].as_array().map(|a| a.iter().filter_map(|f| f["key"].as_str().map(String::from)).collect()).unwrap_or_default();
+    let factors: Vec<String> = data.factors.iter().map(|f| f.name.clone()).collect();
     let second = design["second_order"].as_bool().unwrap_or(false);
     let rp = dir.join("results.csv");
-    let mut rd = csv::Reader::from_path(&rp).map_err(|e| bad(&rp, format!("cannot read: {e}")))?;
-    let cols: Vec<String> = rd.headers().map_err(|e| bad(&rp, e.to_string()))?.iter().map(String::from).collect();
-    let col = |n: &str| cols.iter().position(|c| c == n);
-    let case_c = col("case").ok_or_else(|| bad(&rp, "no `case` column".into()))?;
-    let status_c = col("status");
-    let mut rows: Vec<(usize, Vec<String>)> = vec![];
-    for (i, r) in rd.records().enumerate() {
-        let r = r.map_err(|e| Error::Data { file: rp.display().to_string(), line: Some(i + 2), message: e.to_string() })?;
-        let case = r[case_c].parse::<usize>().map_err(|_| Error::Data { file: rp.display().to_string(), line: Some(i + 2), message: format!("case: expected an integer, got `{}`", &r[case_c]) })?;
-        rows.push((case, r.iter().map(String::from).collect()));
+    let case_c = data.columns.iter().position(|c| c == "case").ok_or_else(|| bad(&rp, "no `case` column".into()))?;
+    let mut order: Vec<(usize, usize)> = vec![];
+    for (i, r) in data.rows.iter().enumerate() {
+        let case = r[case_c].parse::<usize>().map_err(|_| Error::Data { file: rp.display().to_string(), line: Some(i + 2), message: format!("case: expected an integer, got `{}`", r[case_c]) })?;
+        order.push((case, i));
     }
     // The estimators need the design's standard order.
-    rows.sort_by_key(|r| r.0);
-    let expect = design["rows"].as_u64().unwrap_or(rows.len() as u64) as usize;
-    if rows.len() != expect || rows.iter().enumerate().any(|(i, r)| r.0 != i) {
-        return Err(bad(&rp, format!("{} rows; a complete Sobol run has cases 0..{} (merge the shards first)", rows.len(), expect)));
+    order.sort();
+    let expect = design["rows"].as_u64().unwrap_or(order.len() as u64) as usize;
+    if order.len() != expect || order.iter().enumerate().any(|(i, r)| r.0 != i) {
+        return Err(bad(&rp, format!("{} rows; a complete Sobol run has cases 0..{} (merge the shards first)", order.len(), expect)));
     }
     let mut out = vec![];
     for resp in responses {
-        let c = col(resp).ok_or_else(|| bad(&rp, format!("no response column `{resp}`; the columns are {}", cols.join(", "))))?;
-        let st: Vec<String> = rows.iter().map(|r| status_c.map(|s| r.1[s].clone()).unwrap_or_else(|| "no value".into())).collect();
-        let y: Vec<f64> = rows
+        let vals = data.values(resp, accept)?;
+        let (y, st): (Vec<f64>, Vec<String>) = order
             .iter()
-            .zip(&st)
-            .map(|(r, s)| if status_c.is_none() || s == "ok" || accept.contains(s) { r.1[c].parse::<f64>().unwrap_or(f64::NAN) } else { f64::NAN })
-            .collect();
+            .map(|&(_, i)| match &vals[i] {
+                Ok(v) => (*v, "ok".to_string()),
+                Err(why) => (f64::NAN, why.clone()),
+            })
+            .unzip();
         out.push(indices(resp, &factors, &y, &st, second, opt).map_err(|m| bad(&rp, format!("response `{resp}`: {m}")))?);
     }
     Ok(out)
@@ -264,7 +263,7 @@ pub fn write(out: &Path, all: &[SobolIndices]) -> Result<Vec<String>, Error> {
         Ok(())
     })?;
     for s in all {
-        let name = format!("sobol-{}.png", s.response.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect::<String>());
+        let name = format!("sobol-{}.png", crate::output::file_safe(&s.response));
         let cv = bars(s);
         write_atomic(&out.join(&name), |w| cv.write_png(w))?;
         files.push(name);

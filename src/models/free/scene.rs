@@ -222,7 +222,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(FreeScene, Envelope)
             }
         }
         // Which slots the axes or the design's factors sweep (the engine expands and checks them).
-        let swept_slots: Vec<Slot> = sf.sweep.iter().flat_map(|sw| sw.axes.iter().map(|a| a.key.as_str()).chain(sw.factors.iter().map(|f| f.key.as_str())).filter_map(Slot::parse).collect::<Vec<_>>()).collect();
+        let swept_slots: Vec<Slot> = sf.sweep.iter().flat_map(|sw| sw.swept_keys().filter_map(Slot::parse).collect::<Vec<_>>()).collect();
         let swept = |s: Slot| swept_slots.contains(&s);
         let given = [f.alpha, f.beta, f.gamma, f.volume];
         let mut fixed = [f64::NAN; 4];

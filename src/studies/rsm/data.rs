@@ -26,20 +26,11 @@ pub struct FactorInfo {
 impl FactorInfo {
     /// Coded value of an actual value.
     pub fn encode(&self, v: f64) -> f64 {
-        if self.log {
-            2.0 * (v.ln() - self.low.ln()) / (self.high.ln() - self.low.ln()) - 1.0
-        } else {
-            2.0 * (v - self.low) / (self.high - self.low) - 1.0
-        }
+        crate::scene::encode_coded(self.low, self.high, self.log, v)
     }
     /// Actual value of a coded value.
     pub fn decode(&self, x: f64) -> f64 {
-        let t = (x + 1.0) / 2.0;
-        if self.log {
-            (self.low.ln() + t * (self.high.ln() - self.low.ln())).exp()
-        } else {
-            self.low + t * (self.high - self.low)
-        }
+        crate::scene::decode_coded(self.low, self.high, self.log, x)
     }
     /// (mid, half range) of the coding, in X or in ln X.
     pub fn coding(&self) -> (f64, f64) {
@@ -164,28 +155,42 @@ impl Data {
 
     /// [`Data::response`] accepting the statuses `accept` besides `ok`.
     pub fn response_with(&self, name: &str, accept: &[String]) -> Result<ResponseValues, Error> {
-        let c = self.columns.iter().position(|h| h == name).ok_or_else(|| bad(&self.source, None, format!("no response column `{name}`; the columns are {}", self.columns.join(", "))))?;
-        let status = self.columns.iter().position(|h| h == "status");
         let (mut keep, mut y, mut left) = (vec![], vec![], BTreeMap::new());
-        for (i, r) in self.rows.iter().enumerate() {
-            let accepted = status.is_none_or(|s| r[s] == "ok" || accept.iter().any(|a| *a == r[s]));
-            match r[c].trim().parse::<f64>() {
-                Ok(v) if v.is_finite() && accepted => {
+        for (i, v) in self.values(name, accept)?.into_iter().enumerate() {
+            match v {
+                Ok(v) => {
                     keep.push(i);
                     y.push(v);
                 }
-                _ => {
-                    let text = if r[c].is_empty() { "empty".to_string() } else { r[c].clone() };
-                    // A failed status names the row; an accepted one with no value says so.
-                    let why = match status {
-                        Some(s) if !accepted => r[s].clone(),
-                        Some(s) => format!("{} with {name} = {text}", r[s]),
-                        None => text,
-                    };
-                    *left.entry(why).or_insert(0) += 1;
-                }
+                Err(why) => *left.entry(why).or_insert(0) += 1,
             }
         }
         Ok((keep, y, left))
+    }
+
+    /// Every row's value of column `name`: the number, or why the row has none (its status
+    /// where that is not `ok` or one of `accept`; else the cell's text).
+    pub fn values(&self, name: &str, accept: &[String]) -> Result<Vec<Result<f64, String>>, Error> {
+        let c = self.columns.iter().position(|h| h == name).ok_or_else(|| bad(&self.source, None, format!("no response column `{name}`; the columns are {}", self.columns.join(", "))))?;
+        let status = self.columns.iter().position(|h| h == "status");
+        Ok(self
+            .rows
+            .iter()
+            .map(|r| {
+                let accepted = status.is_none_or(|s| r[s] == "ok" || accept.iter().any(|a| *a == r[s]));
+                match r[c].trim().parse::<f64>() {
+                    Ok(v) if v.is_finite() && accepted => Ok(v),
+                    _ => {
+                        let text = if r[c].is_empty() { "empty".to_string() } else { r[c].clone() };
+                        // A failed status names the row; an accepted one with no value says so.
+                        Err(match status {
+                            Some(s) if !accepted => r[s].clone(),
+                            Some(s) => format!("{} with {name} = {text}", r[s]),
+                            None => text,
+                        })
+                    }
+                }
+            })
+            .collect())
     }
 }

@@ -9,7 +9,7 @@ use super::data::Data;
 use super::optimize::Optimum;
 use crate::error::Error;
 use crate::output::atomic::{write_atomic, write_json_atomic};
-use crate::output::fmt_f64;
+use crate::output::{file_safe, fmt_f64};
 use crate::output::plot::{heatmap, line_plot, Heatmap, LinePlot, Series};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -54,10 +54,6 @@ fn pv(p: f64) -> String {
     } else {
         format!("{p:.4}")
     }
-}
-
-fn file_safe(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
 fn markdown(data: &Data, analyses: &[Analysis], optimum: Option<&Optimum>) -> String {
