@@ -334,3 +334,27 @@ fn results_of(p: &std::path::Path) -> Vec<Vec<String>> {
     v.extend(rd.records().map(|r| r.unwrap().iter().map(String::from).collect()));
     v
 }
+
+#[test]
+fn every_file_in_sweeps_is_a_valid_scene_or_design_file() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let tmp = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let t: toml::Table = toml::from_str(&text).unwrap();
+        // A design file holds only a name and a [sweep] section; anything else is a scene.
+        let design_only = t.keys().all(|k| ["name", "description", "sweep"].contains(&k.as_str()));
+        if design_only {
+            softsweep(&["design", p.to_str().unwrap(), "--out", tmp.path().join("d.csv").to_str().unwrap()]);
+        } else {
+            softsweep(&["check", p.to_str().unwrap()]);
+        }
+        n += 1;
+    }
+    assert!(n >= 6, "{n} files");
+}

@@ -390,12 +390,21 @@ fn sobol_and_rsm_commands_run_on_design_runs() {
     let csv = std::fs::read_to_string(run.join("sobol/sobol.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 2 + 3);
     // sobol on a run that is not a Sobol design, and rsm's argument errors, are clear.
-    let o = Command::new(common::bin()).arg("sobol").arg(&run).args(["--response", "nope"]).output().unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no response column `nope`"));
-    let o = Command::new(common::bin()).arg("rsm").arg(&run).args(["--response", "j_vol", "--model", "quartic"]).output().unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("expected auto, linear, 2fi, quadratic or cubic"));
-    let o = Command::new(common::bin()).arg("rsm").arg(&run).args(["--response", "j_vol", "--target", "j_vol"]).output().unwrap();
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("expected COLUMN=VALUE"));
+    // Bad input: a clear message, exit 2, nothing written.
+    std::fs::remove_dir_all(run.join("sobol")).unwrap();
+    for (args, want) in [
+        (vec!["sobol", "--response", "nope"], "no response column `nope`"),
+        (vec!["rsm", "--response", "j_vol", "--model", "quartic"], "expected auto, linear, 2fi, quadratic or cubic"),
+        (vec!["rsm", "--response", "j_vol", "--target", "j_vol"], "expected COLUMN=VALUE"),
+        (vec!["rsm", "--response", "nope"], "no response column `nope`"),
+        (vec!["rsm", "--response", "j_vol", "--degree", "3"], "a polynomial of degree 3 is a model in one factor"),
+    ] {
+        let o = Command::new(common::bin()).arg(args[0]).arg(&run).args(&args[1..]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!run.join("rsm").exists() && !run.join("sobol").exists(), "{args:?} wrote output");
+    }
     // rsm on the Sobol run (a space-filling design fits as well as any).
     let o = Command::new(common::bin()).arg("rsm").arg(&run).args(["--response", "j_vol", "--model", "quadratic", "--maximize", "j_vol"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
