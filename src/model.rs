@@ -275,11 +275,31 @@ pub trait Model: Sized + Send + Sync + 'static {
     fn validate_base(&self) -> Result<(), Invalid> {
         self.validate(self.base())
     }
-    /// Check one axis value (at scene parse); Err((subkey, message)). Default: the base with
-    /// the value set must validate.
-    fn check_axis_value(&self, key: Self::Key, v: f64) -> Result<(), (Option<String>, String)> {
+    /// Check the values of one axis against the base (at scene parse): the index, subkey and
+    /// message of every value refused, in order. Default: the base with the value set must
+    /// validate (on every core, the base cloned once per worker: O(1) per value).
+    fn check_axis_values(&self, key: Self::Key, values: &[f64]) -> Vec<(usize, Option<String>, String)> {
+        use rayon::prelude::*;
+        values
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || self.base().clone(),
+                |p, (i, &v)| {
+                    self.set(p, key, v);
+                    self.validate(p).err().map(|e| (i, Some(e.key), e.message))
+                },
+            )
+            .flatten()
+            .collect()
+    }
+    /// Check one combination of swept values (a case of the grid). Default: the base with
+    /// the values set must validate.
+    fn check_case(&self, values: &[(Self::Key, f64)]) -> Result<(), (Option<String>, String)> {
         let mut p = self.base().clone();
-        self.set(&mut p, key, v);
+        for &(k, v) in values {
+            self.set(&mut p, k, v);
+        }
         self.validate(&p).map_err(|e| (Some(e.key), e.message))
     }
     /// Check one `--set` value on its own (default: nothing; the base is validated after all).

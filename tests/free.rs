@@ -400,7 +400,14 @@ fn the_paper_grid_shards_merges_and_resumes_like_one_run() {
     let footer = text.lines().last().unwrap();
     let mut v: serde_json::Value = serde_json::from_str(footer.strip_prefix("# ").unwrap()).unwrap();
     v["elapsed_s"] = serde_json::json!(1000.0);
-    std::fs::write(&files[0], text.replace(footer, &format!("# {v}"))).unwrap();
+    // A chunk edited with its checksum brought up to date is trusted (one with a stale
+    // checksum is evaluated again: tests/hostile_input.rs).
+    let edited = text.replace(footer, &format!("# {v}"));
+    let (head, body) = edited.split_once('\n').unwrap();
+    let mut h: serde_json::Value = serde_json::from_str(head.strip_prefix("# ").unwrap()).unwrap();
+    use sha2::Digest;
+    h["sha256"] = serde_json::json!(sha2::Sha256::digest(body.as_bytes()).iter().map(|b| format!("{b:02x}")).collect::<String>());
+    std::fs::write(&files[0], format!("# {h}\n{body}")).unwrap();
     softsweep(&["run", paper, "--chunk", "500000", "--resume", "-q", "--out", &p("resumed")]);
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("resumed").join("summary.json")).unwrap()).unwrap();
     assert!(s["evaluation_s"].as_f64().unwrap() > 1000.0, "the first chunk was reused, not evaluated again");

@@ -13,7 +13,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Sample size (stratified by status and J_vol from a fast pre-pass).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = super::args::bench_cases)]
     cases: usize,
     /// cpu; gpu (GPU rows only); auto (CPU rows, and GPU rows where an adapter exists).
     #[arg(long, value_enum, default_value = "auto")]
@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long)]
     quick: bool,
     /// Timed repetitions per configuration (best kept).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::args::repeat)]
     repeat: usize,
     /// Also run the peer baselines (numba, SciPy) on cases of the default scene.
     #[arg(long)]

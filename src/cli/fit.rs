@@ -21,10 +21,10 @@ pub enum FitCmd {
         #[arg(long)]
         unit: Option<String>,
         /// Relative residual change below which the order stops rising (eq. 5).
-        #[arg(long, default_value_t = 0.025)]
+        #[arg(long, default_value_t = 0.025, value_parser = super::args::open_fraction)]
         threshold: f64,
         /// Highest order tried.
-        #[arg(long, default_value_t = 8)]
+        #[arg(long, default_value_t = 8, value_parser = super::args::order)]
         max_order: usize,
         /// Print JSON instead of text.
         #[arg(long)]
@@ -39,13 +39,13 @@ pub enum FitCmd {
         #[arg(long)]
         unit: Option<String>,
         /// Piston area in m^2 (with a position column).
-        #[arg(long)]
+        #[arg(long, value_parser = super::args::positive)]
         piston_area: Option<f64>,
         /// Zero-phase 4th-order Butterworth low-pass cutoff in Hz (seed: 10).
-        #[arg(long)]
+        #[arg(long, value_parser = super::args::positive)]
         filter_hz: Option<f64>,
         /// Fraction of each stroke dropped at its start (seed: 1/3).
-        #[arg(long, default_value_t = 1.0 / 3.0)]
+        #[arg(long, default_value_t = 1.0 / 3.0, value_parser = super::args::fraction)]
         trim: f64,
         /// Print JSON instead of text.
         #[arg(long)]

@@ -1,6 +1,7 @@
 //! The command line: one file per command, each parsing its arguments (clap) and calling the
 //! library; errors go back to `main`, which alone prints them and sets the exit code.
 
+mod args;
 mod bench;
 mod check;
 mod design;

@@ -13,10 +13,10 @@ pub struct Args {
     /// Scene file (default: the embedded sweeps/paper-valves.toml).
     scene: Option<PathBuf>,
     /// About this many points per axis on the coarse grid.
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::args::count)]
     coarse: usize,
     /// Cases refined around at each level.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = super::args::count)]
     keep: usize,
     /// Metric optimised (default: the model's objective: j_vol for the robot, cost for FREE).
     #[arg(long)]

@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(long, default_value = "2%", value_parser = robust::parse_tolerance)]
     tolerance: f64,
     /// Draws.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = super::args::draws)]
     draws: usize,
     /// Distribution of the relative errors.
     #[arg(long, value_enum, default_value = "uniform")]
@@ -38,13 +38,13 @@ pub struct Args {
     #[arg(long)]
     rank: bool,
     /// With --rank: the best N designs by nominal J_vol are drawn first.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = 32, value_parser = super::args::count)]
     top: usize,
     /// With --rank: the robust objective is this quantile of J_vol (0.05: p5).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, value_parser = super::args::open_fraction)]
     quantile: f64,
     /// With --rank: at most this many designs drawn.
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = 4096, value_parser = super::args::count)]
     max_candidates: usize,
     #[command(flatten)]
     engine: EngineArgs,

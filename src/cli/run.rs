@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long)]
     error_estimate: bool,
     /// Cases per chunk (results are published chunk by chunk; default run.chunk, else 65536).
-    #[arg(long)]
+    #[arg(long, value_parser = super::args::count)]
     chunk: Option<usize>,
     /// Skip the chunks that an interrupted run of the same scene and settings finished.
     #[arg(long)]
@@ -42,6 +42,10 @@ pub struct Args {
     /// Keep the chunk files after the outputs are written.
     #[arg(long)]
     keep_chunks: bool,
+    /// Start a run that is estimated (from a timed sample of its cases) to take more than an
+    /// hour; without it such a run is refused with the estimate.
+    #[arg(long)]
+    yes: bool,
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
@@ -54,7 +58,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         sets: a.sets,
         backend: a.engine.backend,
         precision: a.engine.precision,
-        run: RunOptions { out: a.out, chunk: a.chunk, resume: a.resume, shard: a.shard, on_failure: a.on_failure, keep_chunks: a.keep_chunks, quiet: a.quiet },
+        run: RunOptions { out: a.out, chunk: a.chunk, resume: a.resume, shard: a.shard, on_failure: a.on_failure, keep_chunks: a.keep_chunks, quiet: a.quiet, yes: a.yes },
     };
     let rep = run_path(a.scene.as_deref(), &job)?;
     if let (Some(n), false) = (&rep.note, a.quiet) {

@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Samples per cycle.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = super::args::samples)]
     samples: usize,
     /// Write every cycle from rest instead of the evaluated steady cycle.
     #[arg(long)]
@@ -45,6 +45,19 @@ pub fn run(a: Args) -> Result<(), Error> {
     sw.prepare(&super::model_options(None, a.method.clone(), false), &a.sets)?;
     let p = sw.model.base.clone();
     sw.model.validate(&p).map_err(|e| Error::Scene(SceneError::Invalid { file: sw.env.source.clone(), key: e.key, message: e.message }))?;
+    // Every cycle is kept in memory with --all-cycles: bound the rows.
+    let rows = a.samples as u128 * p.cycles.unwrap_or(p.max_cycles) as u128;
+    if a.all_cycles && rows > super::args::MAX_SAMPLES as u128 * 10 {
+        return Err(Error::Override {
+            arg: format!("--all-cycles --samples {}", a.samples),
+            message: format!(
+                "up to {rows} rows ({} samples x {} cycles); at most {} are written: lower --samples or solver.max_cycles",
+                a.samples,
+                p.cycles.unwrap_or(p.max_cycles),
+                super::args::MAX_SAMPLES * 10
+            ),
+        });
+    }
     let (o, samples) = trajectory::record(&p, a.precision, a.samples, a.all_cycles);
     let dir = sw.out_dir(a.out.as_deref());
     let path = trajectory::write(&dir, &sw.env.name, &p, &o, &samples, a.all_cycles)?;

@@ -16,10 +16,10 @@ pub struct Args {
     #[arg(long = "keep-status", value_name = "STATUS")]
     keep_status: Vec<String>,
     /// Bootstrap resamples (SALib's default).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = super::args::count)]
     resamples: usize,
     /// Confidence level of the intervals.
-    #[arg(long, default_value_t = 0.95)]
+    #[arg(long, default_value_t = 0.95, value_parser = super::args::open_fraction)]
     conf_level: f64,
     /// Seed of the resampling.
     #[arg(long, default_value_t = 1)]

@@ -12,6 +12,12 @@ use super::{err, Table};
 use crate::error::Error;
 use nalgebra::{DMatrix, DVector};
 
+/// Largest volume coefficient V = volume / Vref taken (an actuator that grows a
+/// million-fold is a unit mistake).
+const MAX_V: f64 = 1e6;
+/// Largest pressure taken, Pa (a million bar; far beyond any elastomer).
+const MAX_PA: f64 = 1e11;
+
 /// Options of `softsweep fit accumulator`.
 #[derive(Debug, Clone)]
 pub struct AccumulatorFitOptions {
@@ -76,25 +82,38 @@ impl AccumulatorFit {
     }
 }
 
-/// Least squares P = X c with X_kj = x_k^(j+1), by SVD; returns (c, res).
+/// Least squares P = X c with X_kj = x_k^(j+1), by SVD on scaled data (x / max|x| and
+/// P / max|P|, so that no power over- or underflows whatever the data's magnitude); returns
+/// (c, res) in the data's units, or None when this order's coefficients cannot be represented
+/// in f64 (max|x|^order out of range).
 fn lsq(x: &[f64], p: &[f64], order: usize) -> Option<(Vec<f64>, f64)> {
     let m = x.len();
-    let a = DMatrix::from_fn(m, order, |k, j| x[k].powi(j as i32 + 1));
-    let b = DVector::from_column_slice(p);
+    let xm = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let pm = p.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let span = xm.powi(order as i32);
+    if !(xm > 0.0 && pm > 0.0 && span.is_finite() && span > 0.0) {
+        return None;
+    }
+    let a = DMatrix::from_fn(m, order, |k, j| (x[k] / xm).powi(j as i32 + 1));
+    let b = DVector::from_iterator(m, p.iter().map(|v| v / pm));
     let svd = a.clone().svd(true, true);
-    let c = svd.solve(&b, 1e-12 * svd.singular_values.max()).ok()?;
-    let r = (&a * &c - &b).norm();
-    c.iter().all(|v| v.is_finite()).then(|| (c.iter().copied().collect(), r))
+    let cs = svd.solve(&b, 1e-12 * svd.singular_values.max()).ok()?;
+    let r = (&a * &cs - &b).norm() * pm;
+    let c: Vec<f64> = cs.iter().enumerate().map(|(j, c)| c * pm / xm.powi(j as i32 + 1)).collect();
+    (c.iter().zip(cs.iter()).all(|(c, s)| c.is_finite() && (*c != 0.0 || *s == 0.0)) && r.is_finite()).then_some((c, r))
 }
 
 /// Fit a table.
 pub fn fit(t: &Table, opt: &AccumulatorFitOptions) -> Result<AccumulatorFit, Error> {
+    if !(opt.threshold > 0.0 && opt.threshold < 1.0) {
+        return Err(Error::Override { arg: format!("--threshold {}", opt.threshold), message: "expected a number in (0, 1)".into() });
+    }
     let (vk, _) = t.column(opt.volume_column.as_deref(), &["v"], "volume-coefficient")?;
     let (pk, unit_h) = t.column(opt.pressure_column.as_deref(), &["p"], "pressure")?;
     if vk == pk {
         return Err(err(&t.file, None, format!("the volume and pressure columns are both `{}`", t.names[vk])));
     }
-    let (unit, _) = super::pressure_scale(&t.file, opt.unit.as_deref(), unit_h.as_deref())?;
+    let (unit, scale) = super::pressure_scale(&t.file, opt.unit.as_deref(), unit_h.as_deref())?;
     let (v, p) = (&t.cols[vk], &t.cols[pk]);
     let m = v.len();
     if m < 3 {
@@ -111,9 +130,16 @@ pub fn fit(t: &Table, opt: &AccumulatorFitOptions) -> Result<AccumulatorFit, Err
     if let Some(k) = v.iter().position(|x| *x <= 0.0) {
         return Err(err(&t.file, Some(t.lines[k]), format!("volume coefficient {} <= 0; expected V = volume / Vref > 0", v[k])));
     }
+    if let Some(k) = v.iter().position(|x| *x > MAX_V) {
+        return Err(err(&t.file, Some(t.lines[k]), format!("volume coefficient {} is not a volume ratio: expected V = volume / Vref in (0, {MAX_V:e}] (volumes in m^3 or ml? divide by the reference volume)", super::num(v[k]))));
+    }
+    if let Some(k) = p.iter().position(|x| !(x * scale).is_finite() || (x * scale).abs() > MAX_PA) {
+        return Err(err(&t.file, Some(t.lines[k]), format!("pressure {} {unit} is {} Pa, out of range (at most {MAX_PA:e} Pa)", super::num(p[k]), super::num(p[k] * scale))));
+    }
     let x: Vec<f64> = v.iter().map(|v| v - 1.0).collect();
-    // At most m - 1 coefficients (one degree of freedom left for the residual).
-    let max_order = opt.max_order.min(m - 1).max(1);
+    // At most m - 1 coefficients (one degree of freedom left for the residual), and at most
+    // the order a scene takes.
+    let max_order = opt.max_order.clamp(1, (m - 1).min(crate::models::robot::equations::MAX_ORDER));
     let mut orders: Vec<OrderFit> = vec![];
     for n in 1..=max_order {
         let Some((c, r)) = lsq(&x, p, n) else { break };
@@ -123,8 +149,16 @@ pub fn fit(t: &Table, opt: &AccumulatorFitOptions) -> Result<AccumulatorFit, Err
     // The last order that still improved the residual by at least the threshold; an order
     // whose residual is at the rounding level of the data fits it exactly and ends the search
     // (beyond it e(n) compares rounding errors).
-    let pnorm = p.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let pm = p.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let pnorm = pm * p.iter().map(|v| (v / pm) * (v / pm)).sum::<f64>().sqrt();
     let exact = orders.iter().find(|o| o.residual <= 1e-12 * pnorm).map(|o| o.order);
+    if orders.is_empty() {
+        return Err(err(
+            &t.file,
+            None,
+            format!("no polynomial in V - 1 can be represented in floating point for this data (|V - 1| up to {:e}); expected volume coefficients V = volume / Vref near 1", x.iter().fold(0.0f64, |a, v| a.max(v.abs()))),
+        ));
+    }
     let by_change = orders.iter().find(|o| o.change.is_some_and(|e| e < opt.threshold)).map(|o| o.order - 1);
     let selected = match (exact, by_change) {
         (Some(a), Some(b)) => a.min(b),

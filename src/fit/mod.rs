@@ -22,43 +22,55 @@ pub struct Table {
     pub lines: Vec<usize>,
 }
 
+/// A number as people read it: plain in [1e-4, 1e15), else in scientific notation.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn err(file: &str, line: Option<usize>, msg: String) -> Error {
     Error::Data { file: file.into(), line, message: msg }
 }
 
 impl Table {
     /// Read a CSV file with a header row; every cell must be a finite number. Lines starting
-    /// with `#` and blank lines are skipped.
+    /// with `#` and blank lines are skipped; a UTF-8 byte-order mark (Excel's "CSV UTF-8")
+    /// and quoted cells (`"1.0"`) are read as spreadsheets write them.
     pub fn read(path: &Path) -> Result<Table, Error> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| err(&file, None, format!("cannot read: {e}")))?;
+        let bytes = std::fs::read(path).map_err(|e| err(&file, None, format!("cannot read: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| err(&file, None, format!("not UTF-8 text (byte {}): save it as CSV UTF-8", e.utf8_error().valid_up_to())))?;
         Table::parse(&text, &file)
     }
 
     /// Parse CSV text (see [`Table::read`]).
     pub fn parse(text: &str, file: &str) -> Result<Table, Error> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut rd = csv::ReaderBuilder::new().has_headers(false).flexible(true).comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
         let mut names: Option<Vec<String>> = None;
         let (mut cols, mut lines): (Vec<Vec<f64>>, Vec<usize>) = (vec![], vec![]);
-        for (i, raw) in text.lines().enumerate() {
-            let line = i + 1;
-            let l = raw.trim();
-            if l.is_empty() || l.starts_with('#') {
+        for rec in rd.records() {
+            let rec = rec.map_err(|e| err(file, e.position().map(|p| p.line() as usize), format!("unreadable CSV: {e}")))?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            if rec.iter().all(|c| c.is_empty()) {
                 continue;
             }
-            let cells: Vec<&str> = l.split(',').map(str::trim).collect();
             match &names {
                 None => {
-                    if cells.iter().all(|c| c.parse::<f64>().is_ok()) {
+                    if rec.iter().all(|c| c.parse::<f64>().is_ok()) {
                         return Err(err(file, Some(line), "expected a header row naming the columns first".into()));
                     }
-                    cols = vec![vec![]; cells.len()];
-                    names = Some(cells.iter().map(|c| c.trim_matches('"').to_string()).collect());
+                    cols = vec![vec![]; rec.len()];
+                    names = Some(rec.iter().map(String::from).collect());
                 }
                 Some(n) => {
-                    if cells.len() != n.len() {
-                        return Err(err(file, Some(line), format!("{} cells, the header has {} columns", cells.len(), n.len())));
+                    if rec.len() != n.len() {
+                        return Err(err(file, Some(line), format!("{} cells, the header has {} columns", rec.len(), n.len())));
                     }
-                    for (k, c) in cells.iter().enumerate() {
+                    for (k, c) in rec.iter().enumerate() {
                         let v: f64 = c.parse().map_err(|_| err(file, Some(line), format!("column `{}`: `{c}` is not a number", n[k])))?;
                         if !v.is_finite() {
                             return Err(err(file, Some(line), format!("column `{}`: {v} is not finite", n[k])));

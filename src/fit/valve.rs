@@ -143,6 +143,9 @@ pub fn derivative(t: &[f64], y: &[f64], w: usize) -> Vec<f64> {
 /// (m^3/s) or `position` (m, with `piston_area`); an optional `segment` (or `step`) column
 /// numbers the strokes, else a stroke is a run of samples whose pressure drop keeps its sign.
 pub fn fit(t: &Table, opt: &ValveFitOptions) -> Result<ValveFit, Error> {
+    if !(0.0..1.0).contains(&opt.trim) {
+        return Err(Error::Override { arg: format!("--trim {}", opt.trim), message: "expected a fraction in [0, 1)".into() });
+    }
     let (tk, _) = t.column(None, &["t"], "time")?;
     let (dk, unit_h) = t.column(None, &["dp", "delta", "pressure"], "pressure-drop")?;
     let (_, scale) = super::pressure_scale(&t.file, opt.unit.as_deref(), unit_h.as_deref())?;
@@ -163,7 +166,11 @@ pub fn fit(t: &Table, opt: &ValveFitOptions) -> Result<ValveFit, Error> {
         Some(fc) => Err(err(&t.file, None, format!("--filter-hz {fc}: expected 0 < cutoff < half the sample rate ({:.3} Hz)", fs / 2.0))),
         None => Ok(v.to_vec()),
     };
-    let dp: Vec<f64> = filt(&t.cols[dk].iter().map(|v| v * scale).collect::<Vec<_>>())?;
+    let dp_pa: Vec<f64> = t.cols[dk].iter().map(|v| v * scale).collect();
+    if let Some(k) = dp_pa.iter().position(|v| !v.is_finite()) {
+        return Err(err(&t.file, Some(t.lines[k]), format!("column `{}`: {} does not fit in a floating-point number once converted to Pa", t.names[dk], super::num(t.cols[dk][k]))));
+    }
+    let dp: Vec<f64> = filt(&dp_pa)?;
     let (q, from_position) = match (flow_col, pos_col.clone()) {
         (Some((fk, _)), _) => (filt(&t.cols[fk])?, false),
         (None, Some((pk, _))) => {
@@ -223,8 +230,14 @@ pub fn fit(t: &Table, opt: &ValveFitOptions) -> Result<ValveFit, Error> {
         return Err(err(&t.file, None, format!("{} usable samples after trimming {:.0} % of each of {} strokes", used.len(), 100.0 * opt.trim, strokes.len())));
     }
     let k = sq / sqs;
+    if !(k.is_finite() && sqs.is_finite() && qq.is_finite()) {
+        return Err(err(&t.file, None, format!("the least-squares sums overflow (K = {k}): the pressure drops or flows are out of floating-point range; check their units")));
+    }
     let rss: f64 = used.iter().map(|&i| (q[i] - k * dp[i].signum() * dp[i].abs().sqrt()).powi(2)).sum();
     let relative_rms = (rss / qq.max(f64::MIN_POSITIVE)).sqrt();
+    if !relative_rms.is_finite() {
+        return Err(err(&t.file, None, format!("the fit's residual is not finite (K = {k}): the data are out of floating-point range; check their units")));
+    }
     Ok(ValveFit { k, area: crate::models::robot::constants::area_from_k(k, opt.cd, opt.rho), relative_rms, samples: used.len(), strokes: strokes.len() })
 }
 

@@ -283,20 +283,19 @@ impl<K: Copy> Space<K> {
 const MAX_AXIS: u64 = 100_000_000;
 
 /// Expand the axes of `spec` over a model's keys: `parse_key` turns a dotted name into a key,
-/// `overlaps` says whether two keys set the same quantity, and `check(key, value)` validates
-/// one value (None: fine; Some((subkey, message)): refused). At most `limit` cases (or
-/// `spec.max_cases` when lower); on failure (key path, message).
+/// `overlaps` says whether two keys set the same quantity. At most `limit` cases (or
+/// `spec.max_cases` when lower); on failure (key path, message). The values are checked
+/// against the model by [`check_grid`].
 pub fn expand<K: Copy>(
     spec: Option<&SweepSpec>,
     limit: u64,
     parse_key: &dyn Fn(&str) -> Result<K, String>,
     overlaps: &dyn Fn(&K, &K) -> bool,
-    check: &dyn Fn(K, f64) -> Result<(), (Option<String>, String)>,
 ) -> Result<Space<K>, (String, String)> {
     let mut axes: Vec<Axis<K>> = vec![];
     let Some(sw) = spec else { return Ok(Space::grid(axes)) };
     if sw.design.is_some_and(|d| d != DesignKind::Grid) || !sw.factors.is_empty() {
-        return super::design::expand_design(sw, limit, parse_key, overlaps, check);
+        return super::design::expand_design(sw, limit, parse_key, overlaps);
     }
     // Size first (without expanding any axis), so that a huge sweep is refused at once.
     let mut cases: u64 = 1;
@@ -322,18 +321,123 @@ pub fn expand<K: Copy>(
             return Err((format!("{p}.key"), format!("`{}` sets the same quantity as the axis `{}`", a.key, x.name)));
         }
         let values = axis_values(a).map_err(|(k, m)| (format!("{p}.{k}"), m))?;
-        for (vi, v) in values.iter().enumerate() {
-            check(key, *v).map_err(|(sub, m)| {
-                let at = format!("{p} value {} ({v})", vi + 1);
-                (match sub {
-                    Some(k) => format!("{at} -> {k}"),
-                    None => at,
-                }, m)
-            })?;
-        }
         axes.push(Axis { name: a.key.clone(), key, values, log: a.log });
     }
     Ok(Space::grid(axes))
+}
+
+/// Why a value or a combination is refused: the subkey (when the model names one) and what was
+/// expected.
+pub type Refusal = (Option<String>, String);
+/// Checks an axis's values one at a time: the index and refusal of each value refused.
+pub type ValueCheck<'a, K> = &'a dyn Fn(K, &[f64]) -> Vec<(usize, Option<String>, String)>;
+/// Checks one combination of swept values.
+pub type CaseCheck<'a, K> = &'a dyn Fn(&[(K, f64)]) -> Result<(), Refusal>;
+
+/// Validations spent in all looking for valid combinations of a sweep's values.
+const WITNESS_BUDGET: usize = 1 << 20;
+/// Combinations tried for one value (and for a valid case of the whole sweep).
+const WITNESS_PER_VALUE: usize = 1 << 16;
+
+/// Check a grid's values against the model, combinations as a whole: `values(key, values)`
+/// checks an axis's values one at a time against the base scene (the indices refused, with
+/// subkey and message) and `case(assignments)` checks one combination. A value refused
+/// against the base is accepted when some combination of the other axes' values makes a valid
+/// case with it (the combinations that are invalid together get the `invalid` status when
+/// evaluated); a value that no combination makes valid is refused, and so is a sweep in which
+/// no case is valid. The search is bounded ([`WITNESS_PER_VALUE`] combinations a value,
+/// [`WITNESS_BUDGET`] in all): past it a value is accepted and its cases speak for
+/// themselves. On failure (key path, message).
+pub fn check_grid<K: Copy>(
+    space: &Space<K>,
+    values: ValueCheck<K>,
+    case: CaseCheck<K>,
+) -> Result<(), (String, String)> {
+    if space.design.is_some() {
+        return Ok(());
+    }
+    let mut budget = WITNESS_BUDGET;
+    for (ai, a) in space.axes.iter().enumerate() {
+        for (vi, sub, m) in values(a.key, &a.values) {
+            if let Witness::None((sub2, m2)) = witness(space, ai, vi, case, &mut budget) {
+                let at = format!("sweep.axes[{}] value {} ({})", ai + 1, vi + 1, a.values[vi]);
+                // The value's own message, unless the other axes' values change why it fails.
+                let (sub, m) = if space.axes.len() > 1 && m2 != m { (sub2, format!("{m2} (and so with every combination of the other axes' values)")) } else { (sub, m) };
+                return Err((sub.map(|k| format!("{at} -> {k}")).unwrap_or(at), m));
+            }
+        }
+    }
+    let n = space.count();
+    let tries = n.min(WITNESS_PER_VALUE);
+    let mut first = None;
+    for i in 0..tries {
+        match case(&space.assignments(i)) {
+            Ok(()) => return Ok(()),
+            Err(e) if first.is_none() => first = Some(e),
+            Err(_) => {}
+        }
+    }
+    match first {
+        Some((sub, m)) if tries == n => {
+            let at: Vec<String> = space.axes.iter().map(|a| format!("{} = {}", a.name, a.values[0])).collect();
+            Err((
+                sub.unwrap_or_else(|| "sweep.axes".into()),
+                format!("no case of the sweep is valid; the first ({}): {m}", at.join(", ")),
+            ))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// What the search for a valid combination found.
+enum Witness {
+    /// A valid case.
+    Found,
+    /// No combination is valid; the first one's error.
+    None(Refusal),
+    /// The search was cut short.
+    Unknown,
+}
+
+/// Whether value `vi` of axis `ai` makes a valid case with some values of the other axes.
+fn witness<K: Copy>(space: &Space<K>, ai: usize, vi: usize, case: CaseCheck<K>, budget: &mut usize) -> Witness {
+    let lens: Vec<usize> = space.axes.iter().map(|a| a.values.len()).collect();
+    let mut ix = vec![0usize; lens.len()];
+    ix[ai] = vi;
+    let mut tried = 0usize;
+    let mut first = None;
+    loop {
+        if tried >= WITNESS_PER_VALUE || *budget == 0 {
+            return Witness::Unknown;
+        }
+        tried += 1;
+        *budget -= 1;
+        let asg: Vec<(K, f64)> = space.axes.iter().zip(&ix).map(|(a, &i)| (a.key, a.values[i])).collect();
+        match case(&asg) {
+            Ok(()) => return Witness::Found,
+            Err(e) => {
+                if first.is_none() {
+                    first = Some(e);
+                }
+            }
+        }
+        // The next combination of the other axes (the last varies fastest).
+        let mut k = lens.len();
+        loop {
+            if k == 0 {
+                return Witness::None(first.unwrap_or_default());
+            }
+            k -= 1;
+            if k == ai {
+                continue;
+            }
+            ix[k] += 1;
+            if ix[k] < lens[k] {
+                break;
+            }
+            ix[k] = 0;
+        }
+    }
 }
 
 /// Round a grid value to 12 significant digits, so that 5e-7 * 60 reads 3e-5 rather than
@@ -343,6 +447,36 @@ fn snap(v: f64) -> f64 {
         return v;
     }
     format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// The values of a range, refused (naming `field`) when two of them are equal: a step below
+/// the resolution of the values (12 significant digits) would give cases that differ only in
+/// their index.
+fn distinct(v: Vec<f64>, field: &str) -> Result<Vec<f64>, (String, String)> {
+    match v.windows(2).position(|w| !(w[1] > w[0])) {
+        None => Ok(v),
+        Some(i) => {
+            let res = v[i].abs().max(v[v.len() - 1].abs()) * 1e-11;
+            Err((
+                field.to_string(),
+                format!(
+                    "values {} and {} of the range are both {}: the values keep 12 significant digits, so steps below about {res:.1e} at this magnitude collapse; use a larger step or fewer values",
+                    i + 1,
+                    i + 2,
+                    v[i]
+                ),
+            ))
+        }
+    }
+}
+
+/// `f(0..n)` in order, on every core for long axes.
+fn par_map(n: u64, f: &(dyn Fn(u64) -> f64 + Sync)) -> Vec<f64> {
+    use rayon::prelude::*;
+    if n < 1 << 16 {
+        return (0..n).map(f).collect();
+    }
+    (0..n).into_par_iter().map(f).collect()
 }
 
 /// Number of values of an axis, without expanding it; on failure (field, message).
@@ -415,7 +549,7 @@ pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
             if n > MAX_AXIS {
                 return err("step", format!("the axis would have {n} values (more than {MAX_AXIS})"));
             }
-            Ok((0..n).map(|i| snap(start + i as f64 * step)).collect())
+            distinct(par_map(n, &|i| snap(start + i as f64 * step)), "step")
         }
         (None, Some(count)) => {
             if count == 0 {
@@ -436,9 +570,9 @@ pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
                     return err("start", format!("a log range needs start > 0, got {start}"));
                 }
                 let (l0, l1) = (start.ln(), stop.ln());
-                Ok((0..count).map(|i| if i == count - 1 { stop } else { (l0 + (l1 - l0) * i as f64 / m).exp() }).collect())
+                distinct((0..count).map(|i| if i == count - 1 { stop } else { (l0 + (l1 - l0) * i as f64 / m).exp() }).collect(), "count")
             } else {
-                Ok((0..count).map(|i| if i == count - 1 { stop } else { snap(start + (stop - start) * i as f64 / m) }).collect())
+                distinct(par_map(count, &|i| if i == count - 1 { stop } else { snap(start + (stop - start) * i as f64 / m) }), "count")
             }
         }
     }

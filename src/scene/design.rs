@@ -250,7 +250,6 @@ pub fn expand_design<K: Copy>(
     limit: u64,
     parse_key: &dyn Fn(&str) -> Result<K, String>,
     overlaps: &dyn Fn(&K, &K) -> bool,
-    _check: &dyn Fn(K, f64) -> Result<(), (Option<String>, String)>,
 ) -> Result<super::Space<K>, (String, String)> {
     use super::{AlphaSpec, Design, Factor, Space};
     let err = |k: &str, m: String| Err((k.to_string(), m));

@@ -9,7 +9,7 @@
 mod axes;
 pub mod design;
 
-pub use axes::{axis_len, axis_values, decode_coded, encode_coded, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
+pub use axes::{axis_len, axis_values, check_grid, decode_coded, encode_coded, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
 
 use crate::error::SceneError;
 use serde::{Deserialize, Serialize};
@@ -36,7 +36,17 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, SceneError> {
     toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-        SceneError::Parse { file: file.into(), line, column, message: e.message().trim().to_string() }
+        let mut message = e.message().trim().replace('\n', "; ");
+        if message.is_empty() {
+            // toml reports a file cut off after `key = ` with no message of its own.
+            let at = e.span().map(|s| s.start).unwrap_or(0);
+            message = if text[at.min(text.len())..].trim().is_empty() {
+                "the file ends where a value was expected (cut off after `=`?)".into()
+            } else {
+                "invalid TOML here: expected a value (a number, a \"string\", true/false, [an array] or {an inline table})".into()
+            };
+        }
+        SceneError::Parse { file: file.into(), line, column, message }
     })
 }
 
@@ -170,9 +180,32 @@ pub struct Envelope {
 
 impl Envelope {
     /// An envelope for scene text `text` from `file` (name: `name`, else `stem`).
+    /// The name becomes a folder under `out/`: it must be one plain folder name; an
+    /// `output.dir` must not be empty.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(text: &str, file: &str, stem: &str, name: Option<String>, description: Option<String>, sweep: Option<SweepSpec>, output: OutputCommon, run: RunSpec) -> Envelope {
-        Envelope {
+    pub fn new(
+        text: &str,
+        file: &str,
+        stem: &str,
+        name: Option<String>,
+        description: Option<String>,
+        sweep: Option<SweepSpec>,
+        output: OutputCommon,
+        run: RunSpec,
+    ) -> Result<Envelope, SceneError> {
+        let inv = |key: &str, message: String| SceneError::Invalid { file: file.into(), key: key.into(), message };
+        if let Some(n) = &name {
+            check_folder_name(n).map_err(|m| inv("name", m))?;
+        }
+        if let Some(d) = &output.dir {
+            if d.trim().is_empty() {
+                return Err(inv("output.dir", "expected a folder path, got an empty string (leave the key out for out/<name>/)".into()));
+            }
+            if d.chars().any(char::is_control) {
+                return Err(inv("output.dir", format!("expected a folder path without control characters, got {d:?}")));
+            }
+        }
+        Ok(Envelope {
             name: name.unwrap_or_else(|| stem.to_string()),
             source: file.to_string(),
             hash: sha256_hex(text),
@@ -181,8 +214,20 @@ impl Envelope {
             sweep,
             output,
             run,
-        }
+        })
     }
+}
+
+/// Whether `n` can name the run's folder under `out/`: not empty, not `.` or `..`, no path
+/// separator or control character (so that a name never leaves `out/` nor is `out/` itself).
+pub fn check_folder_name(n: &str) -> Result<(), String> {
+    if n.trim().is_empty() {
+        return Err("expected a name (it names the output folder out/<name>/), got an empty string".into());
+    }
+    if n == "." || n == ".." || n.contains(['/', '\\']) || n.chars().any(char::is_control) {
+        return Err(format!("expected a plain name without `/`, `\\`, `..` or control characters (it names the output folder out/<name>/), got {n:?}; to write elsewhere use output.dir or --out"));
+    }
+    Ok(())
 }
 
 /// The stem (default scene name) of a scene path.

@@ -34,7 +34,6 @@ pub fn load(path: &Path) -> Result<Design<usize>, Error> {
         1 << 24,
         &|k| names.iter().position(|n| n == k).ok_or_else(|| format!("unknown factor `{k}`")),
         &|a, b| a == b,
-        &|_, _| Ok(()),
     )
     .map_err(|(k, m)| inv(k, m))?;
     space.design.ok_or_else(|| inv("sweep.design".into(), "expected a design (full-factorial, box-behnken, central-composite, latin-hypercube or sobol)".into()))

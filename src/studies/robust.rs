@@ -123,18 +123,40 @@ fn locomotion_stats<'a>(outcomes: impl Iterator<Item = &'a Outcome>) -> SampleSt
     stats(&outcomes.filter_map(|o| o.locomotion.filter(|l| l.status == LocoStatus::Ok).map(|l| l.mm)).collect::<Vec<_>>())
 }
 
+/// The case with valve coefficients K_i (1 + d_i), or why the draw gives no valve: a normal
+/// draw can reach d_i <= -1 (K <= 0) at a wide tolerance, and such a draw is `invalid`.
+fn perturbed(case: &Case, d: &[f64]) -> Result<Case, String> {
+    let mut c = case.clone();
+    for (i, di) in d.iter().enumerate() {
+        if !(1.0 + di > 0.0) {
+            return Err(format!("the drawn error d{} = {di:.4} makes K{} = K (1 + d) <= 0 (no valve): the draw is invalid", i + 1, i + 1));
+        }
+        c.robot.k[i] *= 1.0 + di;
+    }
+    Ok(c)
+}
+
+/// Evaluate the valid draws in one batch; an invalid one gets the `invalid` status.
+fn evaluate_draws(cases: &[Result<Case, String>], n: usize, backend: &Backend) -> Result<Vec<Outcome>, Error> {
+    let ok: Vec<Case> = cases.iter().filter_map(|c| c.as_ref().ok().cloned()).collect();
+    let mut got = RobotModel::evaluate_cases(&ok, &backend.eval(&|_| {}))?.into_iter();
+    Ok(cases
+        .iter()
+        .map(|c| match c {
+            Ok(_) => got.next().expect("one outcome per valid draw"),
+            Err(m) => Outcome::invalid(n, m.clone()),
+        })
+        .collect())
+}
+
 /// Run the study on one resolved case.
 pub fn study(case: &Case, opt: &RobustOptions, backend: &Backend) -> Result<Robust, Error> {
     let n = case.robot.n();
     opt.check(n)?;
     let rel = draw_errors(n, opt);
-    let mut cases = vec![case.clone()];
+    let mut cases = vec![Ok(case.clone())];
     for d in &rel {
-        let mut c = case.clone();
-        for i in 0..n {
-            c.robot.k[i] *= 1.0 + d[i];
-        }
-        cases.push(c);
+        cases.push(perturbed(case, d));
     }
     // Central differences at +-1 % for every valve.
     let h = 0.01;
@@ -142,10 +164,10 @@ pub fn study(case: &Case, opt: &RobustOptions, backend: &Backend) -> Result<Robu
         for s in [1.0 + h, 1.0 - h] {
             let mut c = case.clone();
             c.robot.k[i] *= s;
-            cases.push(c);
+            cases.push(Ok(c));
         }
     }
-    let out = RobotModel::evaluate_cases(&cases, &backend.eval(&|_| {}))?;
+    let out = evaluate_draws(&cases, n, backend)?;
     let nominal = &out[0];
     let draws: Vec<(Vec<f64>, Outcome)> = rel.into_iter().zip(out[1..=opt.draws].iter().cloned()).collect();
     let js: Vec<f64> = draws.iter().filter(|(_, o)| o.status.has_objective()).map(|(_, o)| o.j_vol).collect();
@@ -305,21 +327,19 @@ pub fn rank(
     let mut designs: Vec<RankedDesign> = vec![];
     let mut evaluations = n_cases;
     let mut next = 0;
-    let mut batch = rk.top.min(order.len());
+    // At most MAX_RANK_BATCH evaluations held at once (a batch of designs x draws).
+    let cap = (MAX_RANK_BATCH / opt.draws.max(1)).max(1);
+    let mut batch = rk.top.min(order.len()).min(cap);
     loop {
         let chosen = &order[next..next + batch];
         let mut cases = vec![];
         for &c in chosen {
             let base = scene.model.params_at(&scene.space, c).resolve();
             for d in &errors {
-                let mut k = base.clone();
-                for i in 0..n {
-                    k.robot.k[i] *= 1.0 + d[i];
-                }
-                cases.push(k);
+                cases.push(perturbed(&base, d));
             }
         }
-        let out = RobotModel::evaluate_cases(&cases, &backend.eval(&|_| {}))?;
+        let out = evaluate_draws(&cases, n, backend)?;
         evaluations += cases.len();
         for (j, &c) in chosen.iter().enumerate() {
             let o = &out[j * opt.draws..(j + 1) * opt.draws];
@@ -349,9 +369,13 @@ pub fn rank(
             }.then(a.nominal_rank.cmp(&b.nominal_rank)));
             return Ok(RobustRanking { designs, with_objective: order.len(), complete: above == 0, undrawn_above_best: above, evaluations });
         }
-        batch = above.min(room);
+        batch = above.min(room).min(cap);
     }
 }
+
+/// Most evaluations of a robust ranking held in memory at once (designs x draws of one
+/// batch; about 1 GB of outcomes).
+pub const MAX_RANK_BATCH: usize = 1 << 22;
 
 /// Largest sweep a robust ranking evaluates (the nominal outcomes are held in memory).
 pub const MAX_RANK_CASES: usize = 1 << 22;

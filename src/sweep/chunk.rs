@@ -2,18 +2,20 @@
 //! fsync, rename). A first line `# {header JSON}` (format, run identity, case range), the
 //! results rows of its cases (when the scene writes results), and a last line
 //! `# {footer JSON}` (the chunk's [`Partial`]: status counts, the model's totals, its best
-//! cases, evaluation time). Only files with this name pattern and a softsweep header are
+//! cases, evaluation time). The header carries the SHA-256 of every byte after it (rows and
+//! footer), so a chunk whose rows were edited, replaced or cut is refused, not merged. Only files with this name pattern and a softsweep header are
 //! ever read or removed as chunks; anything else in the folder is left alone.
 
 use super::sink::Partial;
 use crate::error::Error;
 use crate::output::atomic::write_atomic;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
 /// File format of a chunk.
-pub const FORMAT: &str = "softsweep-chunk-2";
+pub const FORMAT: &str = "softsweep-chunk-3";
 
 /// First line of a chunk file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,6 +38,10 @@ pub struct ChunkHeader {
     pub total: usize,
     /// Whether the file holds the cases' rows.
     pub rows: bool,
+    /// SHA-256 (hex) of the bytes after the header line: the rows and the footer line.
+    /// Filled in by [`write`].
+    #[serde(default)]
+    pub sha256: String,
 }
 
 /// The folder of a run's chunk files.
@@ -99,12 +105,23 @@ pub fn read<T: serde::de::DeserializeOwned>(path: &Path, rows: &mut dyn FnMut(&s
         return Err(bad(path, format!("chunk format `{}`, expected `{FORMAT}`", h.format)));
     }
     let mut n = 0usize;
+    let mut digest = Sha256::new();
     loop {
         line.clear();
         if r.read_line(&mut line).map_err(|e| io_err(path, e))? == 0 {
             return Err(bad(path, format!("incomplete chunk: {n} of {} rows and no footer", if h.rows { h.count } else { 0 })));
         }
+        digest.update(line.as_bytes());
         if let Some(json) = line.strip_prefix("# ") {
+            let mut rest = String::new();
+            r.read_line(&mut rest).map_err(|e| io_err(path, e))?;
+            if !rest.is_empty() {
+                return Err(bad(path, "lines after the chunk's footer".into()));
+            }
+            let got = hex(&digest.finalize());
+            if got != h.sha256 {
+                return Err(bad(path, format!("checksum mismatch: the rows and footer hash to {}, the header says {}; the file was changed after softsweep wrote it (run its cases again: --resume re-evaluates it)", &got[..12], &h.sha256[..12.min(h.sha256.len())])));
+            }
             let p: Partial<T> = serde_json::from_str(json.trim()).map_err(|e| bad(path, format!("unreadable chunk footer: {e}")))?;
             let want = if h.rows { h.count } else { 0 };
             if n != want || p.cases as usize != h.count {
@@ -118,18 +135,28 @@ pub fn read<T: serde::de::DeserializeOwned>(path: &Path, rows: &mut dyn FnMut(&s
 }
 
 /// Write a chunk file atomically.
+/// Write a chunk file atomically (the header's checksum is computed here).
 pub fn write<T: Serialize>(path: &Path, header: &ChunkHeader, rows: &[Vec<String>], footer: &Partial<T>) -> Result<(), Error> {
-    write_atomic(path, |w| {
-        writeln!(w, "# {}", serde_json::to_string(header).map_err(std::io::Error::other)?)?;
-        {
-            let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(&mut *w);
-            for r in rows {
-                cw.write_record(r)?;
-            }
-            cw.flush()?;
+    let mut body = vec![];
+    {
+        let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(&mut body);
+        for r in rows {
+            cw.write_record(r).map_err(|e| bad(path, e.to_string()))?;
         }
-        writeln!(w, "# {}", serde_json::to_string(footer).map_err(std::io::Error::other)?)
+        cw.flush().map_err(|e| io_err(path, e))?;
+    }
+    let foot = serde_json::to_string(footer).map_err(|e| bad(path, e.to_string()))?;
+    body.extend_from_slice(format!("# {foot}\n").as_bytes());
+    let mut h = header.clone();
+    h.sha256 = hex(&Sha256::digest(&body));
+    write_atomic(path, |w| {
+        writeln!(w, "# {}", serde_json::to_string(&h).map_err(std::io::Error::other)?)?;
+        w.write_all(&body)
     })
+}
+
+fn hex(b: &[u8]) -> String {
+    b.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Remove a run folder's chunk files (those with a softsweep header), then the folder if

@@ -38,6 +38,55 @@ pub struct RunOptions {
     pub keep_chunks: bool,
     /// No progress output.
     pub quiet: bool,
+    /// Start a run estimated to take longer than [`CONFIRM_S`].
+    pub yes: bool,
+}
+
+/// A run estimated to take longer than this (s) starts only with `--yes`.
+pub const CONFIRM_S: f64 = 3600.0;
+/// Runs of fewer cases start without an estimate.
+const ESTIMATE_FROM: usize = 1_000_000;
+
+/// Seconds that evaluating the `planned` cases of `plan` would take on `backend`, from a
+/// timed sample of cases spread over them (64, then 4x more until the sample takes 0.25 s or
+/// reaches 4,096 cases). A GPU's sample is dominated by dispatch overhead: the estimate errs
+/// long.
+fn estimate<M: Model>(sw: &Sweep<M>, backend: &Backend, plan: &[std::ops::Range<usize>], planned: usize) -> Result<(f64, usize), Error> {
+    let mut m = 64usize;
+    loop {
+        let m_now = m.min(planned);
+        // Evenly spaced over the planned cases (through the plan's ranges).
+        let idx: Vec<usize> = (0..m_now)
+            .map(|j| {
+                let mut at = ((j as u128 * planned as u128) / m_now as u128) as usize;
+                for r in plan {
+                    if at < r.len() {
+                        return r.start + at;
+                    }
+                    at -= r.len();
+                }
+                plan.last().map(|r| r.end - 1).unwrap_or(0)
+            })
+            .collect();
+        let t = std::time::Instant::now();
+        sw.model.evaluate(&sw.space, Cases::List(&idx), &backend.eval(&|_| {}))?;
+        let dt = t.elapsed().as_secs_f64();
+        if dt >= 0.25 || m_now >= 4096 || m_now == planned {
+            return Ok((dt / m_now as f64 * planned as f64, m_now));
+        }
+        m *= 4;
+    }
+}
+
+/// "3.2 h", "41 days": a duration in words.
+fn human(s: f64) -> String {
+    match s {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s if s < 3.2e9 => format!("{:.0} days", s / 86_400.0),
+        s => format!("{:.1e} years", s / 3.156e7),
+    }
 }
 
 /// A whole `softsweep run`: the scene's changes, the backend and the run options.
@@ -181,10 +230,24 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     let shard = opt.shard.as_deref().map(parse_shard).transpose()?;
     let ident = sw.identity(backend.precision, &backend.id(), chunk_size, policy);
     let dir = sw.out_dir(opt.out.as_deref());
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
-    prepare_chunks(&dir, &ident, opt.resume)?;
     let plan = chunks(n, chunk_size, shard);
     let planned: usize = plan.iter().map(|r| r.len()).sum();
+    if !opt.yes && planned >= ESTIMATE_FROM {
+        let (est, m) = estimate(sw, backend, &plan, planned)?;
+        if est > CONFIRM_S {
+            return Err(Error::Override {
+                arg: "softsweep run".into(),
+                message: format!(
+                    "this run has {planned} cases; a timed sample of {m} of them says it would take about {} on this backend ({}, {} threads). Pass --yes to start it anyway, or split it into shards (--shard K/N) or use fewer values",
+                    human(est),
+                    backend.name(),
+                    rayon::current_num_threads()
+                ),
+            });
+        }
+    }
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    prepare_chunks(&dir, &ident, opt.resume)?;
     let progress = Progress::new(planned as u64, opt.quiet);
     let obj = sw.model.objective();
     let k = keep(sw);
@@ -228,6 +291,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
             count: r.len(),
             total: n,
             rows: sw.env.output.results,
+            sha256: String::new(),
         };
         let text: Vec<Vec<String>> = rows.iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
         chunk::write(&path, &header, &text, &part)?;
@@ -274,6 +338,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
         on_failure: policy,
         gpu_kernel_s: backend.kernel_seconds(),
         t0,
+        merging: false,
     };
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(backend) };
     let summary = finalize(sw, &fin, Some((total, views, fed)), &dir, &source)?;
@@ -341,6 +406,7 @@ fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>) -> R
         on_failure: p0.on_failure,
         gpu_kernel_s: None,
         t0,
+        merging: true,
     };
     let cpu = Backend::cpu(p0.precision);
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(&cpu) };

@@ -43,6 +43,9 @@ pub struct Finish {
     pub gpu_kernel_s: Option<f64>,
     /// When the command started.
     pub t0: std::time::Instant,
+    /// Whether this is `softsweep merge` (else a run finishing its own chunks): the wording
+    /// of errors.
+    pub merging: bool,
 }
 
 /// Where heatmap cells not fed from outcomes come from.
@@ -54,11 +57,21 @@ pub enum CellSource<'a> {
 }
 
 /// The chunk files of `dirs`, checked: one identity, every case of `0..n` exactly once.
-fn collect(dirs: &[PathBuf], n: usize, ident: &str) -> Result<Vec<(PathBuf, chunk::ChunkHeader)>, Error> {
+fn collect(dirs: &[PathBuf], n: usize, ident: &str, merging: bool) -> Result<Vec<(PathBuf, chunk::ChunkHeader)>, Error> {
     let mut all = vec![];
     for d in dirs {
         for p in chunk::list(d)? {
             let h = chunk::read_header(&p)?;
+            if h.identity != ident && !merging {
+                return Err(Error::Chunk {
+                    path: p,
+                    message: format!(
+                        "written by another run (identity {}, this run's {}) while this run was finishing: two softsweep runs are writing into one folder at once; give each its own --out",
+                        &h.identity[..12.min(h.identity.len())],
+                        &ident[..12.min(ident.len())]
+                    ),
+                });
+            }
             if h.identity != ident {
                 return Err(Error::Merge(format!(
                     "{} belongs to another run (identity {} vs {}): the parts differ in scene, overrides, precision, backend, chunk size, failure policy or version",
@@ -89,6 +102,15 @@ fn collect(dirs: &[PathBuf], n: usize, ident: &str) -> Result<Vec<(PathBuf, chun
     }
     if next < n {
         gaps.push(format!("{}-{}", next, n - 1));
+    }
+    if !gaps.is_empty() && !merging {
+        return Err(Error::Chunk {
+            path: chunk::dir_of(&dirs[0]),
+            message: format!(
+                "cases {} of this run are missing from its chunk files at the end of the run: another process removed them (another softsweep run into the same folder?); run again with its own --out",
+                gaps.iter().take(8).cloned().collect::<Vec<_>>().join(", ")
+            ),
+        });
     }
     if !gaps.is_empty() {
         return Err(Error::Merge(format!(
@@ -137,36 +159,112 @@ pub fn finalize<M: Model>(
     source: &CellSource,
 ) -> Result<serde_json::Value, Error> {
     let n = sw.count();
-    let chunks = collect(&fin.dirs, n, &fin.identity)?;
-    let obj = sw.model.objective();
-    let k = keep(sw);
+    let chunks = collect(&fin.dirs, n, &fin.identity, fin.merging)?;
     let (mut total, mut views) = match inflight {
         Some((t, v, _)) => (Some(t), v),
         None => (None, Views::of(sw, None)),
     };
+    let created = !out.exists();
     std::fs::create_dir_all(out).map_err(|source| Error::Output { path: out.to_path_buf(), source })?;
+    let res = publish(sw, fin, &chunks, total.take(), &mut views, out, source);
+    if res.is_err() && created {
+        // Leave no empty folder behind (remove_dir fails on a folder that holds anything).
+        let _ = std::fs::remove_dir(out);
+    }
+    res
+}
+
+/// The output files a run of this tool writes into its folder (by name; summary.json last).
+fn is_output_name(name: &str) -> bool {
+    let csv_png = |stem: &str| name.starts_with(stem) && (name.ends_with(".csv") || name.ends_with(".png"));
+    matches!(name, "results.csv" | "best.csv") || csv_png("heatmap-") || (name.starts_with("slice-") && name.ends_with(".csv"))
+}
+
+/// Retire a finished run in `out` before the first file of a new one is published:
+/// summary.json goes first (a folder without it holds no finished run), then the files it
+/// lists, so that no file of the old run is ever read as the new run's. Only names of this
+/// tool's outputs are removed.
+fn retire_previous(out: &Path) -> Result<(), Error> {
+    let sp = out.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&sp) else { return Ok(()) };
+    let Ok(old) = serde_json::from_str::<serde_json::Value>(&text) else { return Ok(()) };
+    if old["tool"] != "softsweep" {
+        return Ok(());
+    }
+    std::fs::remove_file(&sp).map_err(|source| Error::Output { path: sp.clone(), source })?;
+    if let Ok(d) = std::fs::File::open(out) {
+        let _ = d.sync_all();
+    }
+    for f in old["files"].as_array().into_iter().flatten().filter_map(|f| f.as_str()) {
+        if is_output_name(f) && !f.contains(['/', '\\']) {
+            let p = out.join(f);
+            if p.is_file() {
+                std::fs::remove_file(&p).map_err(|source| Error::Output { path: p.clone(), source })?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Write the outputs into `out` (see [`finalize`]).
+fn publish<M: Model>(
+    sw: &Sweep<M>,
+    fin: &Finish,
+    chunks: &[(PathBuf, chunk::ChunkHeader)],
+    total: Option<Partial<M::Tally>>,
+    views: &mut Views,
+    out: &Path,
+    source: &CellSource,
+) -> Result<serde_json::Value, Error> {
+    let obj = sw.model.objective();
+    let k = keep(sw);
+    let mut total = total;
     chunk::remove_temporaries(out)?;
+    retire_previous(out)?;
     let mut files = vec![];
     // results.csv: the chunks' rows in case order (and their footers, for a merge).
     let mut merged: Partial<M::Tally> = Partial::default();
     if sw.env.output.results {
         let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
-        write_atomic(&out.join("results.csv"), |w| {
+        // A chunk that cannot be read is reported as itself; a failed write as results.csv.
+        let mut bad_chunk: Option<Error> = None;
+        let rpath = out.join("results.csv");
+        let res = write_atomic(&rpath, |w| {
             {
                 let mut cw = csv::Writer::from_writer(&mut *w);
                 cw.write_record(&header)?;
                 cw.flush()?;
             }
-            for (p, _) in &chunks {
-                let (_, part) = chunk::read::<M::Tally>(p, &mut |line| w.write_all(line.as_bytes()).map_err(|e| Error::Output { path: p.clone(), source: e }))
-                    .map_err(|e| std::io::Error::other(e.to_string()))?;
-                merged.merge::<M>(&part, obj.sense, k);
+            for (p, _) in chunks {
+                let mut werr: Option<std::io::Error> = None;
+                let got = chunk::read::<M::Tally>(p, &mut |line| {
+                    w.write_all(line.as_bytes()).map_err(|e| {
+                        let m = e.to_string();
+                        werr = Some(e);
+                        Error::Output { path: rpath.clone(), source: std::io::Error::other(m) }
+                    })
+                });
+                match got {
+                    Ok((_, part)) => merged.merge::<M>(&part, obj.sense, k),
+                    Err(e) => {
+                        if let Some(we) = werr {
+                            return Err(we);
+                        }
+                        let m = e.to_string();
+                        bad_chunk = Some(e);
+                        return Err(std::io::Error::other(m));
+                    }
+                }
             }
             Ok(())
-        })?;
+        });
+        if let Some(e) = bad_chunk {
+            return Err(e);
+        }
+        res?;
         files.push("results.csv".to_string());
     } else if total.is_none() {
-        for (p, _) in &chunks {
+        for (p, _) in chunks {
             let (_, part) = chunk::read::<M::Tally>(p, &mut |_| Ok(()))?;
             merged.merge::<M>(&part, obj.sense, k);
         }
@@ -200,7 +298,7 @@ pub fn finalize<M: Model>(
     if !missing.is_empty() {
         match source {
             CellSource::Rows => {
-                let rows = rows_of(&chunks, &missing)?;
+                let rows = rows_of(chunks, &missing)?;
                 views.feed_rows(sw, &rows);
             }
             CellSource::Evaluate(b) => {
@@ -209,7 +307,7 @@ pub fn finalize<M: Model>(
             }
         }
     }
-    files.extend(write_views(sw, &views, out, best, obj.sense, &obj.metric)?);
+    files.extend(write_views(sw, views, out, best, obj.sense, &obj.metric)?);
     // summary.json.
     let axes: Vec<serde_json::Value> = sw
         .space

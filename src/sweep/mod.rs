@@ -16,7 +16,7 @@ pub use engine::{merge, run, run_path, Job, RunOptions, RunReport};
 use crate::error::{Error, SceneError};
 use crate::model::{Model, ModelOptions, Precision};
 use crate::output::table::{row_json, Cell, Column, Kind};
-use crate::scene::{check_slices, expand, Envelope, FailurePolicy, Space};
+use crate::scene::{check_grid, check_slices, expand, Envelope, FailurePolicy, Space};
 use std::path::{Path, PathBuf};
 
 /// A scene of model `M`: the model (its base values and options), the envelope and the
@@ -51,9 +51,9 @@ impl<M: Model> Sweep<M> {
                 Ok(k)
             },
             &M::overlaps,
-            &|k, v| model.check_axis_value(k, v),
         )
         .map_err(|(k, m)| inv(k, m))?;
+        check_grid(&space, &|k, v| model.check_axis_values(k, v), &|a| model.check_case(a)).map_err(|(k, m)| inv(k, m))?;
         for (k, m) in env.output.heatmaps.iter().enumerate() {
             model.check_metric(m).map_err(|e| inv(format!("output.heatmaps[{}]", k + 1), e))?;
         }

@@ -106,6 +106,15 @@ pub fn write_part(dir: &Path, part: &Part) -> Result<(), Error> {
 pub fn read_part(dir: &Path) -> Result<Part, Error> {
     let p = dir.join("part.json");
     let text = std::fs::read_to_string(&p).map_err(|e| {
+        let chunks = super::chunk::list(dir).map(|v| v.len()).unwrap_or(0);
+        if chunks > 0 && !dir.join("summary.json").exists() {
+            return Error::Merge(format!(
+                "{}: the shard in {} did not finish (no part.json; {chunks} chunk files are there): run the same `softsweep run --shard K/N --out {}` again with --resume, then merge",
+                p.display(),
+                dir.display(),
+                dir.display()
+            ));
+        }
         let why = if dir.join("summary.json").exists() { "it holds a finished run, not a shard's part" } else { "write parts with `softsweep run --shard K/N`" };
         Error::Merge(format!("{}: not a part of a sharded run ({e}); {why}", p.display()))
     })?;

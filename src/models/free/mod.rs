@@ -161,11 +161,15 @@ impl Model for FreeModel {
         // Swept values are NaN in the base; every --set was checked on its own.
         Ok(())
     }
-    fn check_axis_value(&self, key: FreeKey, v: f64) -> Result<(), (Option<String>, String)> {
-        match key {
-            FreeKey::Slot(s) => check_value(s, v).map_err(|m| (None, m)),
-            _ => Err((None, "not a sweep axis".into())),
-        }
+    fn check_axis_values(&self, key: FreeKey, values: &[f64]) -> Vec<(usize, Option<String>, String)> {
+        values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &v)| match key {
+                FreeKey::Slot(s) => check_value(s, v).err().map(|m| (i, None, m)),
+                _ => Some((i, None, "not a sweep axis".into())),
+            })
+            .collect()
     }
     fn check_set_value(&self, key: FreeKey, v: f64) -> Result<(), String> {
         match key {

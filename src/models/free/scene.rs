@@ -289,7 +289,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(FreeScene, Envelope)
             default_view: DefaultView::FirstTwoAtBest,
             slice_tables: true,
         };
-        let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone());
+        let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
         let scene = FreeScene {
             unit: f.unit.clone(),
             base: FreeParams { radius: f.radius, length: f.length, fixed, spiral },

@@ -34,6 +34,10 @@ pub enum FlowLaw {
     },
 }
 
+/// Smallest transition pressure of a regularised orifice law, relative to the pressure scale
+/// p_ref; below it the law is the sqrt law (seed 000 eq. 7), on every backend and precision.
+pub const PT_NEGLIGIBLE: f64 = 1e-12;
+
 /// One case of the robot in physical units (f64), as resolved from a scene.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RobotParams {
@@ -137,6 +141,10 @@ impl<T: Real, const N: usize> Robot<T, N> {
             FlowLaw::Piecewise { p_t } => (1, p_t / p_ref),
             FlowLaw::Smooth { p_t } => (2, p_t / p_ref),
         };
+        // A transition pressure below PT_NEGLIGIBLE of the pressure scale is the sqrt law, its
+        // limit: p_t^2 would underflow (f32 below 1e-19, f64 below 1e-154 relative) and
+        // 1/sqrt(p_t) overflow, while the laws differ only where |dP| < p_t.
+        let pt = if pt < PT_NEGLIGIBLE { 0.0 } else { pt };
         let pt_t = T::c(pt);
         Robot {
             a,

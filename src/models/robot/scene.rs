@@ -228,72 +228,74 @@ impl Params {
 
     /// Check every value; on failure return (dotted key, what was expected).
     pub fn validate(&self) -> Result<(), (String, String)> {
+        // Key paths are formatted only for a value that fails (this runs for every case and
+        // every axis value: no allocation on the way through).
         let bad = |k: &str, m: String| Err((k.to_string(), m));
-        let pos = |k: &str, v: f64| -> Result<(), (String, String)> {
+        fn pos(v: f64, k: impl FnOnce() -> String) -> Result<(), (String, String)> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err((k.to_string(), format!("expected a positive number, got {v}")))
+                Err((k(), format!("expected a positive number, got {v}")))
             }
-        };
-        let nonneg = |k: &str, v: f64| -> Result<(), (String, String)> {
+        }
+        fn nonneg(v: f64, k: impl FnOnce() -> String) -> Result<(), (String, String)> {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err((k.to_string(), format!("expected a number >= 0, got {v}")))
+                Err((k(), format!("expected a number >= 0, got {v}")))
             }
-        };
-        pos("fluid.density", self.density)?;
+        }
+        pos(self.density, || "fluid.density".into())?;
         if !(self.cd > 0.0 && self.cd <= 1.0) {
             return bad("fluid.discharge_coefficient", format!("expected a number in (0, 1], got {}", self.cd));
         }
         for (i, v) in self.valves.iter().enumerate() {
-            let p = format!("valves[{}]", i + 1);
+            let p = || format!("valves[{}]", i + 1);
             match (v.k, v.area) {
-                (Some(_), Some(_)) => return bad(&p, "give either `k` or `area`, not both".into()),
-                (None, None) => return bad(&p, "expected `k` (m^3 Pa^-1/2 s^-1) or `area` (m^2)".into()),
-                (Some(k), None) => nonneg(&format!("{p}.k"), k)?,
-                (None, Some(a)) => nonneg(&format!("{p}.area"), a)?,
+                (Some(_), Some(_)) => return bad(&p(), "give either `k` or `area`, not both".into()),
+                (None, None) => return bad(&p(), "expected `k` (m^3 Pa^-1/2 s^-1) or `area` (m^2)".into()),
+                (Some(k), None) => nonneg(k, || format!("{}.k", p()))?,
+                (None, Some(a)) => nonneg(a, || format!("{}.area", p()))?,
             }
             if let Some(cd) = v.cd {
                 if !(cd > 0.0 && cd <= 1.0) {
-                    return bad(&format!("{p}.cd"), format!("expected a number in (0, 1], got {cd}"));
+                    return bad(&format!("{}.cd", p()), format!("expected a number in (0, 1], got {cd}"));
                 }
             }
         }
         for (i, a) in self.accumulators.iter().enumerate() {
-            let p = format!("accumulators[{}]", i + 1);
+            let p = || format!("accumulators[{}]", i + 1);
             if a.coefficients.is_empty() || a.coefficients.len() > super::equations::MAX_ORDER {
                 return bad(
-                    &format!("{p}.coefficients"),
+                    &format!("{}.coefficients", p()),
                     format!("expected 1 to {} coefficients c1..cn, got {}", super::equations::MAX_ORDER, a.coefficients.len()),
                 );
             }
             for (n, c) in a.coefficients.iter().enumerate() {
                 if !c.is_finite() {
-                    return bad(&format!("{p}.coefficients[{}]", n + 1), format!("expected a finite number, got {c}"));
+                    return bad(&format!("{}.coefficients[{}]", p(), n + 1), format!("expected a finite number, got {c}"));
                 }
             }
             if let Some(v) = a.vref {
-                pos(&format!("{p}.vref"), v)?;
+                pos(v, || format!("{}.vref", p()))?;
             }
-            pos(&format!("{p}.radius"), a.radius)?;
-            pos(&format!("{p}.length"), a.length)?;
-            pos(&format!("{p}.scale"), a.scale)?;
+            pos(a.radius, || format!("{}.radius", p()))?;
+            pos(a.length, || format!("{}.length", p()))?;
+            pos(a.scale, || format!("{}.scale", p()))?;
         }
-        nonneg("laminar.pressure", self.laminar)?;
+        nonneg(self.laminar, || "laminar.pressure".into())?;
         if !self.low.is_finite() {
             return bad("input.low", format!("expected a finite number, got {}", self.low));
         }
         if !self.amplitude.is_finite() {
             return bad("input.amplitude", format!("expected a finite number, got {}", self.amplitude));
         }
-        pos("input.period", self.period)?;
+        pos(self.period, || "input.period".into())?;
         if !(self.duty > 0.0 && self.duty < 1.0) {
             return bad("input.duty", format!("expected a number in (0, 1), got {}", self.duty));
         }
         if self.waveform == WaveKind::Trapezoid {
-            pos("input.rise", self.rise)?;
+            pos(self.rise, || "input.rise".into())?;
             let tf = self.duty * self.period;
             if self.rise > tf || tf + self.rise > self.period {
                 return bad(
@@ -302,8 +304,8 @@ impl Params {
                 );
             }
         }
-        pos("events.contact", self.contact)?;
-        pos("events.anchor", self.anchor)?;
+        pos(self.contact, || "events.contact".into())?;
+        pos(self.anchor, || "events.anchor".into())?;
         if self.anchor <= self.contact {
             return bad(
                 "events.anchor",
@@ -317,7 +319,7 @@ impl Params {
         }
         match self.method {
             MethodKind::Rk4 => {
-                pos("solver.dt", self.dt)?;
+                pos(self.dt, || "solver.dt".into())?;
                 if self.dt > self.period {
                     return bad("solver.dt", format!("expected a step <= the period {}, got {}", self.period, self.dt));
                 }
@@ -326,7 +328,7 @@ impl Params {
                 if !(self.rtol > 0.0 && self.rtol < 1.0) {
                     return bad("solver.rtol", format!("expected a number in (0, 1), got {}", self.rtol));
                 }
-                pos("solver.atol", self.atol)?;
+                pos(self.atol, || "solver.atol".into())?;
             }
         }
         for (k, v) in [("solver.cycles", self.cycles_raw), ("solver.max_cycles", self.max_cycles_raw)] {
@@ -339,7 +341,7 @@ impl Params {
                 return bad("solver.cycles", "expected at least 1 cycle".into());
             }
         }
-        pos("solver.steady_tol", self.steady_tol)?;
+        pos(self.steady_tol, || "solver.steady_tol".into())?;
         if self.min_cycles == 0 || self.max_cycles < self.min_cycles {
             return bad("solver.max_cycles", format!("expected 1 <= min_cycles ({}) <= max_cycles ({})", self.min_cycles, self.max_cycles));
         }
@@ -353,7 +355,7 @@ impl Params {
                 }
             }
             if let Some(len) = l.length {
-                pos("locomotion.length", len)?;
+                pos(len, || "locomotion.length".into())?;
             }
             if let Some(e) = self.extender() {
                 e.check().map_err(|m| ("locomotion".to_string(), m))?;
@@ -551,7 +553,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(Params, OutputSpec, 
             default_view: DefaultView::WholeIf2D,
             slice_tables: false,
         };
-        let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone());
+        let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
         Ok((base, sf.output.clone(), env))
     }
 }
