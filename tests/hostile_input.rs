@@ -448,6 +448,9 @@ fn item16_a_run_of_a_trillion_cases_needs_yes_and_says_how_long() {
     assert_eq!(code, 2);
     assert!(err.contains("--yes") && err.contains("1000000000000 cases") && (err.contains("years") || err.contains("days")), "{err}");
     assert!(!o.exists(), "a refused run writes nothing");
+    // The estimate is of what the command plans: a one-case shard of the sweep starts at once.
+    let (code, _, err) = run(&["run", p(&s), "--set", "valves.area2=1.5e-6", "--shard", "1/1000000", "--out", p(&o), "-q"]);
+    assert_eq!(code, 0, "{err}");
 }
 
 // ---- Fuzz-style properties.

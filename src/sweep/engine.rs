@@ -12,7 +12,7 @@
 //! segments), the best cases, and 8 bytes per heatmap cell and metric.
 
 use super::finalize::{finalize, CellSource, Finish};
-use super::shard::{chunks, parse_shard, read_part, write_part, Part, PART_FORMAT};
+use super::shard::{chunks, parse_shard, read_part, shard_range, write_part, Part, PART_FORMAT};
 use super::sink::{keep, Partial, Views};
 use super::{chunk, progress::Progress, Sweep};
 use crate::backend::Backend;
@@ -38,7 +38,8 @@ pub struct RunOptions {
     pub keep_chunks: bool,
     /// No progress output.
     pub quiet: bool,
-    /// Start a run estimated to take longer than [`CONFIRM_S`].
+    /// Start a run estimated to take longer than [`CONFIRM_S`] (a `--resume` is not estimated
+    /// again).
     pub yes: bool,
 }
 
@@ -47,27 +48,16 @@ pub const CONFIRM_S: f64 = 3600.0;
 /// Runs of fewer cases start without an estimate.
 const ESTIMATE_FROM: usize = 1_000_000;
 
-/// Seconds that evaluating the `planned` cases of `plan` would take on `backend`, from a
-/// timed sample of cases spread over them (64, then 4x more until the sample takes 0.25 s or
-/// reaches 4,096 cases). A GPU's sample is dominated by dispatch overhead: the estimate errs
-/// long.
-fn estimate<M: Model>(sw: &Sweep<M>, backend: &Backend, plan: &[std::ops::Range<usize>], planned: usize) -> Result<(f64, usize), Error> {
+/// Seconds that evaluating the cases `span` would take on `backend`, from a timed sample of
+/// cases spread evenly over them (64, then 4x more until the sample takes 0.25 s or reaches
+/// 4,096 cases), and the sample's size. A GPU's sample is dominated by dispatch overhead: the
+/// estimate errs long.
+fn estimate<M: Model>(sw: &Sweep<M>, backend: &Backend, span: &std::ops::Range<usize>) -> Result<(f64, usize), Error> {
+    let planned = span.len();
     let mut m = 64usize;
     loop {
         let m_now = m.min(planned);
-        // Evenly spaced over the planned cases (through the plan's ranges).
-        let idx: Vec<usize> = (0..m_now)
-            .map(|j| {
-                let mut at = ((j as u128 * planned as u128) / m_now as u128) as usize;
-                for r in plan {
-                    if at < r.len() {
-                        return r.start + at;
-                    }
-                    at -= r.len();
-                }
-                plan.last().map(|r| r.end - 1).unwrap_or(0)
-            })
-            .collect();
+        let idx: Vec<usize> = (0..m_now).map(|j| span.start + ((j as u128 * planned as u128) / m_now as u128) as usize).collect();
         let t = std::time::Instant::now();
         sw.model.evaluate(&sw.space, Cases::List(&idx), &backend.eval(&|_| {}))?;
         let dt = t.elapsed().as_secs_f64();
@@ -230,10 +220,11 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     let shard = opt.shard.as_deref().map(parse_shard).transpose()?;
     let ident = sw.identity(backend.precision, &backend.id(), chunk_size, policy);
     let dir = sw.out_dir(opt.out.as_deref());
-    let plan = chunks(n, chunk_size, shard);
-    let planned: usize = plan.iter().map(|r| r.len()).sum();
-    if !opt.yes && planned >= ESTIMATE_FROM {
-        let (est, m) = estimate(sw, backend, &plan, planned)?;
+    let span = shard.map(|(k, m)| shard_range(n, k, m)).unwrap_or(0..n);
+    let planned = span.len();
+    // A resumed run was started (with --yes where it needed one): no second estimate.
+    if !opt.yes && !opt.resume && planned >= ESTIMATE_FROM {
+        let (est, m) = estimate(sw, backend, &span)?;
         if est > CONFIRM_S {
             return Err(Error::Override {
                 arg: "softsweep run".into(),
@@ -248,6 +239,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     }
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
     prepare_chunks(&dir, &ident, opt.resume)?;
+    let plan = chunks(n, chunk_size, shard);
     let progress = Progress::new(planned as u64, opt.quiet);
     let obj = sw.model.objective();
     let k = keep(sw);
