@@ -54,6 +54,12 @@ fn item01_a_run_removes_only_files_it_wrote() {
             assert_eq!(std::fs::read_to_string(out.join(f)).unwrap(), text, "{f} after {extra:?}");
         }
     }
+    // A user's file that happens to be named like a chunk is refused, not overwritten.
+    std::fs::write(out.join("chunks/c-0000000000000.csv"), "mine").unwrap();
+    let (code, _, err) = run(&["run", p(&s), "--out", p(&out), "-q"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("c-0000000000000.csv") && err.contains("not one"), "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("chunks/c-0000000000000.csv")).unwrap(), "mine");
 }
 
 #[test]

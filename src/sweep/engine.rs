@@ -180,14 +180,21 @@ fn apply_policy<M: Model>(sw: &Sweep<M>, policy: FailurePolicy, first: usize, ou
 }
 
 /// Prepare a run folder's chunks: remove a killed writer's temporaries; chunk files of another
-/// identity are refused with --resume and removed without it (a fresh run).
+/// identity are refused with --resume and removed without it (a fresh run); a file named like
+/// a chunk that softsweep did not write is refused (never overwritten).
 fn prepare_chunks(dir: &Path, ident: &str, resume: bool) -> Result<(), Error> {
     let cdir = chunk::dir_of(dir);
     std::fs::create_dir_all(&cdir).map_err(|source| Error::Output { path: cdir.clone(), source })?;
     chunk::remove_temporaries(&cdir)?;
     for p in chunk::list(dir)? {
-        // A file without a softsweep header is not ours: leave it alone.
-        let Ok(h) = chunk::read_header(&p) else { continue };
+        // A file named like a chunk without a softsweep header is not ours, and publishing
+        // that chunk would replace it: refuse rather than destroy it.
+        let Ok(h) = chunk::read_header(&p) else {
+            return Err(Error::Chunk {
+                path: p,
+                message: "named like a softsweep chunk but not one (no softsweep header): a run here would replace it; move or rename it, or use another --out".into(),
+            });
+        };
         if resume && h.identity != ident {
             return Err(Error::Chunk {
                 path: p,
