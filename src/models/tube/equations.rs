@@ -4,21 +4,27 @@
 //! Reference radii R in [A, B], deformed inner radius a, axial stretch lz, twist psi per unit
 //! reference length (theta = Theta + psi Z). Incompressibility gives
 //!
-//!     r(R)^2 = a^2 + (R^2 - A^2) / lz,      b = r(B),
-//!     I1 = (R / (r lz))^2 + (r / R)^2 + lz^2 + r^2 psi^2,
-//!     W = C10 (I1 - 3) + C20 (I1 - 3)^2 + C30 (I1 - 3)^3           (Yeoh),
+//! ```text
+//! r(R)^2 = a^2 + (R^2 - A^2) / lz,      b = r(B),
+//! I1 = (R / (r lz))^2 + (r / R)^2 + lz^2 + r^2 psi^2,
+//! W = C10 (I1 - 3) + C20 (I1 - 3)^2 + C30 (I1 - 3)^3           (Yeoh),
+//! ```
 //!
 //! and the total potential per 2 pi L (L the reference length; the pressure P works on the
 //! enclosed volume pi a^2 lz L, closed ends included)
 //!
-//!     Pi(a, lz) = integral_A^B W(R) R dR - P a^2 lz / 2,
+//! ```text
+//! Pi(a, lz) = integral_A^B W(R) R dR - P a^2 lz / 2,
+//! ```
 //!
 //! stationary at equilibrium (Gauss-Legendre over the wall, Newton with exact derivatives by
 //! [`Dual2`]). The fibre is taut and inextensible and lies on the outer surface at angle
 //! alpha from the axis: one helical family fixes the twist,
 //!
-//!     ((b/B) sin(alpha) + b psi cos(alpha))^2 + (lz cos(alpha))^2 = 1
-//!     => psi = s [sqrt(1 - lz^2 cos^2 alpha) - (b/B) sin alpha] / (b cos alpha),
+//! ```text
+//! ((b/B) sin(alpha) + b psi cos(alpha))^2 + (lz cos(alpha))^2 = 1
+//! => psi = s [sqrt(1 - lz^2 cos^2 alpha) - (b/B) sin alpha] / (b cos alpha),
+//! ```
 //!
 //! hoop winding (alpha = 90 deg) keeps b = B, two balanced families +-alpha give psi = 0 and
 //! b = B sqrt(1 - lz^2 cos^2 alpha) / sin alpha; a bare tube has psi = 0 and (a, lz) free.
