@@ -84,6 +84,11 @@ pub fn read_header(path: &Path) -> Result<ChunkHeader, Error> {
     let f = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
     let mut line = String::new();
     std::io::BufReader::new(f).read_line(&mut line).map_err(|e| io_err(path, e))?;
+    parse_header(path, &line)
+}
+
+/// A chunk's first line as its header.
+fn parse_header(path: &Path, line: &str) -> Result<ChunkHeader, Error> {
     let json = line.strip_prefix("# ").ok_or_else(|| bad(path, "not a softsweep chunk (no `# {header}` first line)".into()))?;
     let h: ChunkHeader = serde_json::from_str(json.trim()).map_err(|e| bad(path, format!("unreadable chunk header: {e}")))?;
     if h.format != FORMAT {
@@ -99,11 +104,7 @@ pub fn read<T: serde::de::DeserializeOwned>(path: &Path, rows: &mut dyn FnMut(&s
     let mut r = std::io::BufReader::new(f);
     let mut line = String::new();
     r.read_line(&mut line).map_err(|e| io_err(path, e))?;
-    let json = line.strip_prefix("# ").ok_or_else(|| bad(path, "not a softsweep chunk (no `# {header}` first line)".into()))?;
-    let h: ChunkHeader = serde_json::from_str(json.trim()).map_err(|e| bad(path, format!("unreadable chunk header: {e}")))?;
-    if h.format != FORMAT {
-        return Err(bad(path, format!("chunk format `{}`, expected `{FORMAT}`", h.format)));
-    }
+    let h = parse_header(path, &line)?;
     let mut n = 0usize;
     let mut digest = Sha256::new();
     loop {

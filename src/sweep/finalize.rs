@@ -226,7 +226,8 @@ fn publish<M: Model>(
     let mut merged: Partial<M::Tally> = Partial::default();
     if sw.env.output.results {
         let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
-        // A chunk that cannot be read is reported as itself; a failed write as results.csv.
+        // A chunk that cannot be read is reported as itself, a failed write as results.csv
+        // (the error of either, as it happened).
         let mut bad_chunk: Option<Error> = None;
         let rpath = out.join("results.csv");
         let res = write_atomic(&rpath, |w| {
@@ -236,20 +237,10 @@ fn publish<M: Model>(
                 cw.flush()?;
             }
             for (p, _) in chunks {
-                let mut werr: Option<std::io::Error> = None;
-                let got = chunk::read::<M::Tally>(p, &mut |line| {
-                    w.write_all(line.as_bytes()).map_err(|e| {
-                        let m = e.to_string();
-                        werr = Some(e);
-                        Error::Output { path: rpath.clone(), source: std::io::Error::other(m) }
-                    })
-                });
+                let got = chunk::read::<M::Tally>(p, &mut |line| w.write_all(line.as_bytes()).map_err(|source| Error::Output { path: rpath.clone(), source }));
                 match got {
                     Ok((_, part)) => merged.merge::<M>(&part, obj.sense, k),
                     Err(e) => {
-                        if let Some(we) = werr {
-                            return Err(we);
-                        }
                         let m = e.to_string();
                         bad_chunk = Some(e);
                         return Err(std::io::Error::other(m));
