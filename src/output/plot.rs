@@ -404,6 +404,19 @@ pub struct LinePlot<'a> {
     pub points: Vec<(f64, f64)>,
     /// Legend label of the points.
     pub points_label: String,
+    /// Data points drawn as filled squares in a series' colour (measurements beside a
+    /// model's curves), each set with its legend label.
+    pub marks: Vec<Marks>,
+}
+
+/// Points drawn in the colour of series `series`.
+pub struct Marks {
+    /// Index of the series whose colour they take.
+    pub series: usize,
+    /// Legend label.
+    pub label: String,
+    /// (x, y).
+    pub points: Vec<(f64, f64)>,
 }
 
 /// Draw a line plot (900 x 560 pixels).
@@ -411,9 +424,10 @@ pub fn line_plot(lp: &LinePlot) -> Canvas {
     let (w, h) = (900usize, 560usize);
     let mut cv = Canvas::new(w, h);
     let (left, top, pw, ph) = (100i64, 60i64, w as i64 - 100 - 170, h as i64 - 60 - 80);
-    let xs = lp.series.iter().flat_map(|s| s.x.iter().copied()).chain(lp.points.iter().map(|p| p.0));
+    let marked = || lp.marks.iter().flat_map(|m| m.points.iter().copied());
+    let xs = lp.series.iter().flat_map(|s| s.x.iter().copied()).chain(lp.points.iter().map(|p| p.0)).chain(marked().map(|p| p.0));
     let (xmin, xmax) = xs.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let ys = lp.series.iter().flat_map(|s| s.y.iter().copied()).chain(lp.hlines.iter().map(|h| h.0)).chain(lp.points.iter().map(|p| p.1));
+    let ys = lp.series.iter().flat_map(|s| s.y.iter().copied()).chain(lp.hlines.iter().map(|h| h.0)).chain(lp.points.iter().map(|p| p.1)).chain(marked().map(|p| p.1));
     let (mut ymin, mut ymax) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !(ymax > ymin) {
         ymin -= 0.5;
@@ -460,8 +474,21 @@ pub fn line_plot(lp: &LinePlot) -> Canvas {
             cv.rect(px(x) - 2, py(y) - 2, px(x) + 3, py(y) + 3, WHITE);
         }
     }
+    for (k, m) in lp.marks.iter().enumerate() {
+        let c = PALETTE[m.series % PALETTE.len()];
+        for &(x, y) in &m.points {
+            if x.is_finite() && y.is_finite() {
+                cv.rect(px(x) - 5, py(y) - 5, px(x) + 6, py(y) + 6, BLACK);
+                cv.rect(px(x) - 3, py(y) - 3, px(x) + 4, py(y) + 4, c);
+            }
+        }
+        let ly = top + 20 + (lp.series.len() + k) as i64 * 18;
+        cv.rect(left + pw + 17, ly - 1, left + pw + 28, ly + 10, BLACK);
+        cv.rect(left + pw + 19, ly + 1, left + pw + 26, ly + 8, c);
+        cv.text(left + pw + 38, ly, &m.label, 1, BLACK);
+    }
     if !lp.points.is_empty() {
-        let ly = top + 20 + lp.series.len() as i64 * 18;
+        let ly = top + 20 + (lp.series.len() + lp.marks.len()) as i64 * 18;
         cv.rect(left + pw + 18, ly, left + pw + 27, ly + 9, BLACK);
         cv.rect(left + pw + 20, ly + 2, left + pw + 25, ly + 7, WHITE);
         cv.text(left + pw + 38, ly, &lp.points_label, 1, BLACK);

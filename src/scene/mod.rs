@@ -8,6 +8,7 @@
 
 mod axes;
 pub mod design;
+pub mod units;
 
 pub use axes::{axis_len, axis_values, check_grid, decode_coded, encode_coded, expand, AlphaSpec, Axis, AxisSpec, Design, Factor, FactorSpec, Space, SweepSpec};
 

@@ -198,7 +198,7 @@ pub struct FreeScene {
 /// Largest FREE sweep (the GPU indexes cases with u32).
 pub const MAX_FREE_CASES: u64 = u32::MAX as u64;
 
-const LENGTH_UNITS: &[(&str, f64)] = &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("in", 0.0254)];
+use crate::scene::units::LENGTH_UNITS;
 
 /// Parse and validate a FREE scene's text: the model's part and the envelope (whose axes the
 /// sweep engine expands; the keys they name decide which values must be fixed here).

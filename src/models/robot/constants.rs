@@ -27,17 +27,4 @@ pub fn area_from_k(k: f64, cd: f64, rho: f64) -> f64 {
     k / (cd * (2.0 / rho).sqrt())
 }
 
-/// Pressure units a scene may state, with their value in Pa.
-pub const PRESSURE_UNITS: &[(&str, f64)] = &[
-    ("Pa", 1.0),
-    ("kPa", 1e3),
-    ("100kPa", 1e5),
-    ("bar", 1e5),
-    ("MPa", 1e6),
-    ("psi", 6894.757293168361),
-];
-
-/// Value of a pressure unit in Pa.
-pub fn pressure_unit(name: &str) -> Option<f64> {
-    PRESSURE_UNITS.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
+pub use crate::scene::units::{pressure_unit, PRESSURE_UNITS};

@@ -57,6 +57,7 @@ pub fn write(dir: &Path, scene_name: &str, p: &Params, o: &Outcome, samples: &[S
         title: format!("{scene_name}: J_vol {:.4}, {}", o.j_vol, o.status.as_str()),
         points: vec![],
         points_label: String::new(),
+        marks: vec![],
     };
     let cv = plot::line_plot(&lp);
     write_atomic(&dir.join("trajectory.png"), |w| cv.write_png(w))?;

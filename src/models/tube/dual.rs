@@ -62,7 +62,7 @@ impl<T: Real> std::ops::Add for Dual2<T> {
 impl<T: Real> std::ops::Sub for Dual2<T> {
     type Output = Self;
     fn sub(self, o: Self) -> Self {
-        self + o.scale(-T::one())
+        Dual2 { v: self.v - o.v, g: [self.g[0] - o.g[0], self.g[1] - o.g[1]], h: [self.h[0] - o.h[0], self.h[1] - o.h[1], self.h[2] - o.h[2]] }
     }
 }
 

@@ -98,19 +98,35 @@ pub struct Tube {
     pub winding: Winding,
 }
 
-/// Outcome of a solve.
+/// Outcome of a solve (results.csv's status column; index as in the model's STATUSES).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
-    /// Converged to a stable equilibrium.
-    Ok,
-    /// Newton did not converge at some step of the pressure continuation.
-    NoSolution,
-    /// An equilibrium was found but it is not stable (the Hessian of Pi is not positive
-    /// definite): past a limit point of the pressure-stretch curve.
-    LimitPoint,
+    /// Converged to a stable equilibrium with the fibre in tension.
+    Ok = 0,
+    /// The continuation stopped without reaching the pressure and the tube was not near a
+    /// loss of stability (Newton failed for another reason).
+    NoSolution = 1,
+    /// The loading path from rest reaches a pressure maximum (the Hessian of Pi turns
+    /// singular) below the requested pressure: past the inflation limit point.
+    LimitPoint = 2,
+    /// The equilibrium holds the fibre in compression (its multiplier is negative): a real
+    /// fibre would go slack, and this taut-fibre model does not apply.
+    FibreSlack = 3,
 }
 
-/// An equilibrium.
+impl Status {
+    /// From the kernel's code.
+    pub fn from_code(c: u32) -> Status {
+        match c {
+            0 => Status::Ok,
+            2 => Status::LimitPoint,
+            3 => Status::FibreSlack,
+            _ => Status::NoSolution,
+        }
+    }
+}
+
+/// An equilibrium, in the units of the [`Tube`] given.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Solution {
     /// Deformed inner radius a.
@@ -121,214 +137,505 @@ pub struct Solution {
     pub b: f64,
     /// Twist per unit reference length, rad.
     pub psi: f64,
+    /// Axial strain lz - 1 (as solved for: more digits than lz - 1 in f32).
+    pub strain: f64,
+    /// Radial expansion b - B.
+    pub expansion: f64,
     /// Newton iterations over the whole continuation.
     pub iterations: u32,
-    /// Largest |gradient of Pi| at the solution, relative to the pressure work P A^2 / 2.
+    /// Largest |dPi/dx_k| at the solution in units of C10 A^2 (Pi per 2 pi L; x = a / A, lz).
     pub residual: f64,
     /// Status.
     pub status: Status,
 }
 
-/// Pressure steps of the continuation from the undeformed state (fixed: the result of a case
-/// never depends on its neighbours or on the chunking).
-pub const CONTINUATION_STEPS: usize = 8;
-/// Gauss-Legendre points over the wall.
-pub const QUADRATURE: usize = 16;
+/// Gauss-Legendre points over the wall by default (the `balanced` accuracy preset; `fast`
+/// takes 8, `precise` 16). Measured on seed 002's winding scene against 24 points: 8 points
+/// 5.4e-10 relative in the elongation, 10 points 1.5e-12, 12 points 7.6e-15 (rounding).
+pub const QUADRATURE: usize = 12;
+/// The most Gauss-Legendre points a solve may use.
+pub const MAX_QUADRATURE: usize = 32;
+/// Newton iterations per continuation step before the step is refused.
+pub const NEWTON_MAX: u32 = 16;
+/// Halvings of a refused Newton step (backtracking into the domain).
+pub const BACKTRACK_MAX: u32 = 30;
+/// Continuation steps tried (accepted and refused) before a case gives up.
+pub const MAX_ATTEMPTS: u32 = 64;
+/// Smallest continuation step, as a fraction of the pressure: below it the path has stopped.
+pub const MIN_STEP: f64 = 1e-6;
+/// A corrector may move the predictor by at most this fraction of the predictor's step.
+pub const CORRECTOR_RATIO: f64 = 0.5;
+/// Below this fraction of its value at rest, the smallest eigenvalue of the Hessian of Pi
+/// says the path stopped at a limit point (else: no solution).
+pub const LIMIT_EIGEN_RATIO: f64 = 0.1;
+/// Newton's step and the multiplier tests use TOL_ULPS unit roundoffs.
+pub const TOL_ULPS: f64 = 1e3;
+/// Newton's step sizes are measured as |step| / (|x| + STEP_FLOOR): the gradient's rounding
+/// noise is absolute (about u C10 A^2, from the O(1) terms of dI1/dx that cancel), so the
+/// unknowns are resolved to about u absolutely (u in units of A, and the axial strain).
+pub const STEP_FLOOR: f64 = 1.0;
+
+/// The Gauss-Legendre rule of `n` points on [-1, 1] (1..=[`MAX_QUADRATURE`]), computed once
+/// per n (the CPU and the kernel's table take it from here).
+pub fn rule(n: usize) -> &'static (Vec<f64>, Vec<f64>) {
+    static RULES: [std::sync::OnceLock<(Vec<f64>, Vec<f64>)>; MAX_QUADRATURE + 1] = [const { std::sync::OnceLock::new() }; MAX_QUADRATURE + 1];
+    let n = n.clamp(1, MAX_QUADRATURE);
+    RULES[n].get_or_init(|| gauss_legendre(n))
+}
+
+/// The kernel's mode code of a winding: 0 bare, 1 helix, 2 hoop, 3 balanced.
+pub fn mode(w: &Winding) -> u32 {
+    match w {
+        Winding::Bare => 0,
+        Winding::Helix { .. } => 1,
+        Winding::Hoop => 2,
+        Winding::Balanced { .. } => 3,
+    }
+}
+
+/// The elastic energy and the pressure's volume term, both with derivatives in the unknowns:
+/// Pi = e - p v.
+#[derive(Debug, Clone, Copy)]
+struct Energy<T> {
+    e: Dual2<T>,
+    v: Dual2<T>,
+}
+
+impl<T: Real> Energy<T> {
+    fn pi(&self, p: T) -> Dual2<T> {
+        self.e - self.v.scale(p)
+    }
+}
 
 /// The tube's potential with its exact derivatives in the unknowns, for one scalar type.
+///
+/// The unknowns are displacements, x = (u, e) with a = A + u and lz = 1 + e (bare, helix) or
+/// x = (e) (hoop, balanced), and every strain measure is formed from them without
+/// subtracting numbers near 1 (which would cost f32 its accuracy at the seed's 5 % strains):
+///
+/// ```text
+/// d0 = a^2 - A^2 = u (2 A + u)                           bare, helix
+///    = (B^2 - A^2) e / (1 + e)                            hoop (b = B)
+///    = (B^2 - A^2) e / (1 + e) - B^2 cot^2(alpha) e (2 + e)   balanced
+/// d(R) = r^2 - R^2 = d0 - (R^2 - A^2) e / (1 + e),        b^2 - B^2 = d(B)
+/// I1 - 3 = d / R^2 + e (2 + e) - (R^2 e (2 + e) + lz^2 d) / (r^2 lz^2) + r^2 psi^2
+/// helix: psi = -(cos^2(alpha) e (2 + e) + sin^2(alpha) (b^2 - B^2) / B^2)
+///              / ((sqrt(q) + (b / B) sin(alpha)) b cos(alpha)),   q = 1 - lz^2 cos^2(alpha)
+/// ```
 struct Potential<T> {
-    tube: Tube,
-    nodes: Vec<(T, T)>,
+    /// A, A^2, B^2, B^2 - A^2.
+    a0: T,
+    a02: T,
+    b02: T,
+    wall: T,
+    yeoh: [T; 3],
+    mode: u32,
+    /// cos and sin of the fibre's angle from the axis.
+    c: T,
+    s: T,
+    /// (R_i, R_i w_i) of the quadrature, the first `n` used.
+    nodes: [(T, T); MAX_QUADRATURE],
+    n: usize,
 }
 
 impl<T: Real> Potential<T> {
-    fn new(tube: Tube) -> Self {
-        let (x, w) = gauss_legendre(QUADRATURE);
+    fn new(tube: &Tube, n: usize) -> Self {
+        let n = n.clamp(1, MAX_QUADRATURE);
+        let (x, w) = rule(n);
         let (a0, b0) = (tube.inner, tube.outer);
         let (mid, half) = ((a0 + b0) / 2.0, (b0 - a0) / 2.0);
-        let nodes = x.iter().zip(&w).map(|(x, w)| (T::c(mid + half * x), T::c(half * w))).collect();
-        Potential { tube, nodes }
-    }
-
-    /// Whether the unknowns can be evaluated (a real deformed state).
-    fn admissible(&self, x: [T; 2]) -> bool {
-        let (a0, b0) = (T::c(self.tube.inner), T::c(self.tube.outer));
-        let lz = self.lz_of(x);
-        let a2 = self.a2_of(x);
-        let ok = lz > T::zero() && a2.map(|a2| a2.v > T::zero()).unwrap_or(false) && (b0 * b0 - a0 * a0) > T::zero();
-        ok && match self.tube.winding {
-            Winding::Helix { alpha, .. } | Winding::Balanced { alpha } => T::one() - lz * lz * T::c(alpha.cos().powi(2)) > T::zero(),
-            _ => true,
+        let mut nodes = [(T::zero(), T::zero()); MAX_QUADRATURE];
+        for (i, node) in nodes.iter_mut().take(n).enumerate() {
+            let r = mid + half * x[i];
+            *node = (T::c(r), T::c(r * half * w[i]));
         }
-    }
-
-    /// Number of unknowns: 2 for a bare tube or a helix (a, lz), 1 for hoop and balanced (lz).
-    fn unknowns(&self) -> usize {
-        match self.tube.winding {
-            Winding::Bare | Winding::Helix { .. } => 2,
-            Winding::Hoop | Winding::Balanced { .. } => 1,
-        }
-    }
-
-    fn lz_of(&self, x: [T; 2]) -> T {
-        if self.unknowns() == 2 {
-            x[1]
-        } else {
-            x[0]
-        }
-    }
-
-    /// a^2 as a dual number of the unknowns (None outside the domain of a square root).
-    fn a2_of(&self, x: [T; 2]) -> Option<Dual2<T>> {
-        let (a0, b0) = (T::c(self.tube.inner), T::c(self.tube.outer));
-        let wall = Dual2::c(b0 * b0 - a0 * a0);
-        Some(match self.tube.winding {
-            Winding::Bare | Winding::Helix { .. } => {
-                let a = Dual2::var(x[0], 0);
-                a * a
-            }
-            Winding::Hoop => Dual2::c(b0 * b0) - wall / Dual2::var(x[0], 0),
-            Winding::Balanced { alpha } => {
-                let lz = Dual2::var(x[0], 0);
-                let (c, s) = (T::c(alpha.cos()), T::c(alpha.sin()));
-                let q = Dual2::c(T::one()) - (lz * lz).scale(c * c);
-                if q.v <= T::zero() {
-                    return None;
-                }
-                (q.scale(b0 * b0 / (s * s))) - wall / lz
-            }
-        })
-    }
-
-    /// Pi / (2 pi L) at the unknowns `x`, with its gradient and Hessian; pressure `p`.
-    fn eval(&self, x: [T; 2], p: T) -> Option<Dual2<T>> {
-        let (a0, b0) = (T::c(self.tube.inner), T::c(self.tube.outer));
-        let a2 = self.a2_of(x)?;
-        let lz = if self.unknowns() == 2 { Dual2::var(x[1], 1) } else { Dual2::var(x[0], 0) };
-        let inv_lz = lz.recip();
-        let b2 = a2 + inv_lz.scale(b0 * b0 - a0 * a0);
-        let psi2 = match self.tube.winding {
-            Winding::Helix { alpha, .. } => {
-                let (c, s) = (T::c(alpha.cos()), T::c(alpha.sin()));
-                let q = Dual2::c(T::one()) - (lz * lz).scale(c * c);
-                if q.v <= T::zero() || b2.v <= T::zero() {
-                    return None;
-                }
-                let b = b2.sqrt();
-                let num = q.sqrt() - b.scale(s / b0);
-                let psi = num / b.scale(c);
-                psi * psi
-            }
-            _ => Dual2::c(T::zero()),
+        let alpha = match tube.winding {
+            Winding::Helix { alpha, .. } | Winding::Balanced { alpha } => alpha,
+            _ => std::f64::consts::FRAC_PI_2,
         };
-        let [c10, c20, c30] = self.tube.yeoh.map(T::c);
-        let three = T::c(3.0);
-        let mut integral = Dual2::c(T::zero());
-        for &(rr, w) in &self.nodes {
-            let r2 = a2 + inv_lz.scale(rr * rr - a0 * a0);
-            if r2.v <= T::zero() {
+        Potential {
+            a0: T::c(a0),
+            a02: T::c(a0 * a0),
+            b02: T::c(b0 * b0),
+            wall: T::c(b0 * b0 - a0 * a0),
+            yeoh: tube.yeoh.map(T::c),
+            mode: mode(&tube.winding),
+            c: T::c(alpha.cos()),
+            s: T::c(alpha.sin()),
+            nodes,
+            n,
+        }
+    }
+
+    /// Number of unknowns: 2 for a bare tube or a helix (u, e), 1 for hoop and balanced (e).
+    fn unknowns(&self) -> usize {
+        if self.mode <= 1 {
+            2
+        } else {
+            1
+        }
+    }
+
+    /// The energy at the unknowns `x` (None where the deformed state is not real: lz <= 0,
+    /// a^2 <= 0, a fibre stretched at zero twist, a square root of a negative number).
+    fn eval(&self, x: [T; 2]) -> Option<Energy<T>> {
+        let zero = T::zero();
+        let one = Dual2::c(T::one());
+        let two = self.unknowns() == 2;
+        let e = if two { Dual2::var(x[1], 1) } else { Dual2::var(x[0], 0) };
+        let lz = one + e;
+        if lz.v <= zero {
+            return None;
+        }
+        let inv_lz = lz.recip();
+        // e (2 + e) = lz^2 - 1 and e / (1 + e) = 1 - 1 / lz, without cancellation.
+        let e2 = e * (e + Dual2::c(T::c(2.0)));
+        let e1 = e * inv_lz;
+        let cc = self.c * self.c;
+        let d0 = match self.mode {
+            0 | 1 => {
+                let u = Dual2::var(x[0], 0);
+                u * (u + Dual2::c(self.a0 + self.a0))
+            }
+            2 => e1.scale(self.wall),
+            _ => {
+                let q = one - (lz * lz).scale(cc);
+                if q.v <= zero {
+                    return None;
+                }
+                e1.scale(self.wall) - e2.scale(self.b02 * cc / (self.s * self.s))
+            }
+        };
+        let a2 = d0 + Dual2::c(self.a02);
+        if a2.v <= zero {
+            return None;
+        }
+        let db2 = d0 - e1.scale(self.wall);
+        let psi2 = if self.mode == 1 {
+            let q = one - (lz * lz).scale(cc);
+            let b2 = db2 + Dual2::c(self.b02);
+            if q.v <= zero || b2.v <= zero {
                 return None;
             }
-            let i1 = (r2 * lz * lz).recip().scale(rr * rr) + r2.scale(T::one() / (rr * rr)) + lz * lz + r2 * psi2;
-            let j = i1 - Dual2::c(three);
-            let wv = j * (Dual2::c(c10) + j * (Dual2::c(c20) + j.scale(c30)));
-            integral = integral + wv.scale(w * rr);
+            let b = b2.sqrt();
+            let inv_b0 = T::one() / self.b02.sqrt();
+            let num = e2.scale(cc) + db2.scale(self.s * self.s / self.b02);
+            let den = (q.sqrt() + b.scale(self.s * inv_b0)) * b.scale(self.c);
+            let psi = num / den;
+            psi * psi
+        } else {
+            Dual2::c(zero)
+        };
+        let [k1, k2, k3] = self.yeoh;
+        // (R^2 e2 + lz^2 d) / (r^2 lz^2) = (R^2 e2 / lz^2 + d) / r^2.
+        let e2_lz2 = e2 * (lz * lz).recip();
+        let mut en = Dual2::c(zero);
+        for &(rr, rw) in &self.nodes[..self.n] {
+            let rr2 = rr * rr;
+            let d = d0 - e1.scale(rr2 - self.a02);
+            let r2 = d + Dual2::c(rr2);
+            if r2.v <= zero {
+                return None;
+            }
+            let mut j = d.scale(T::one() / rr2) + e2 - (e2_lz2.scale(rr2) + d) * r2.recip();
+            if self.mode == 1 {
+                j = j + r2 * psi2;
+            }
+            let w = j * (Dual2::c(k1) + j * (Dual2::c(k2) + j.scale(k3)));
+            en = en + w.scale(rw);
         }
-        Some(integral - (a2 * lz).scale(p / T::c(2.0)))
+        Some(Energy { e: en, v: (a2 * lz).scale(T::c(0.5)) })
+    }
+
+    /// integral_A^B W'(I1) r^2 R dR at a solution (the twist's generalised stiffness of a
+    /// helix: dPi/dpsi = 2 psi times this), from d0 = a^2 - A^2, e = lz - 1 and psi^2.
+    fn twist_stiffness(&self, d0: T, e: T, psi2: T) -> T {
+        let [k1, k2, k3] = self.yeoh;
+        let lz = T::one() + e;
+        let e2 = e * (e + T::c(2.0));
+        let e1 = e / lz;
+        let mut sum = T::zero();
+        for &(rr, rw) in &self.nodes[..self.n] {
+            let rr2 = rr * rr;
+            let d = d0 - e1 * (rr2 - self.a02);
+            let r2 = d + rr2;
+            let j = d / rr2 + e2 - (e2 * rr2 + lz * lz * d) / (r2 * lz * lz) + r2 * psi2;
+            let dw = k1 + j * (T::c(2.0) * k2 + T::c(3.0) * k3 * j);
+            sum += dw * r2 * rw;
+        }
+        sum
     }
 }
 
-/// Newton from `x` at pressure `p`: the converged unknowns, iterations, or None.
-fn newton<T: Real>(pot: &Potential<T>, mut x: [T; 2], p: T) -> Option<([T; 2], u32, Dual2<T>)> {
-    let m = pot.unknowns();
-    let tol = T::c(1e3 * T::UNIT_ROUNDOFF);
-    for it in 1..=60u32 {
-        let f = pot.eval(x, p)?;
-        let (g, h) = (f.g, f.h);
-        let step = if m == 2 {
-            let det = h[0] * h[2] - h[1] * h[1];
-            if det == T::zero() || !det.is_finite() {
-                return None;
-            }
-            [-(h[2] * g[0] - h[1] * g[1]) / det, -(h[0] * g[1] - h[1] * g[0]) / det]
-        } else {
-            if h[0] == T::zero() || !h[0].is_finite() {
-                return None;
-            }
-            [-g[0] / h[0], T::zero()]
-        };
-        // A full step at the rounding level of the unknowns: converged.
-        if (0..m).all(|k| step[k].abs() <= tol * (T::one() + x[k].abs())) {
-            let y = [x[0] + step[0], x[1] + step[1]];
-            let y = if pot.admissible(y) { y } else { x };
-            let f = pot.eval(y, p)?;
-            return Some((y, it, f));
+/// The smallest eigenvalue of the Hessian (m unknowns).
+fn min_eigen<T: Real>(h: [T; 3], m: usize) -> T {
+    if m == 1 {
+        return h[0];
+    }
+    let mean = (h[0] + h[2]) * T::c(0.5);
+    let d = (h[0] - h[2]) * T::c(0.5);
+    mean - (d * d + h[1] * h[1]).sqrt()
+}
+
+/// -H^-1 g (m unknowns); None when H is singular or not finite.
+fn newton_step<T: Real>(g: [T; 2], h: [T; 3], m: usize) -> Option<[T; 2]> {
+    if m == 2 {
+        let det = h[0] * h[2] - h[1] * h[1];
+        if det == T::zero() || !det.is_finite() {
+            return None;
         }
+        Some([-(h[2] * g[0] - h[1] * g[1]) / det, -(h[0] * g[1] - h[1] * g[0]) / det])
+    } else {
+        if h[0] == T::zero() || !h[0].is_finite() {
+            return None;
+        }
+        Some([-g[0] / h[0], T::zero()])
+    }
+}
+
+/// |dPi/da| A and |dPi/dlz| against C10 A^2 (Pi per 2 pi L).
+fn residual_of<T: Real>(g: [T; 2], m: usize, tube: &Tube) -> f64 {
+    let unit = (tube.yeoh[0] * tube.inner * tube.inner).abs().max(f64::MIN_POSITIVE);
+    let r = if m == 2 { (g[0].f64().abs() * tube.inner).max(g[1].f64().abs()) } else { g[0].f64().abs() };
+    r / unit
+}
+
+/// A Newton step's size: the largest |step_k| / (|x_k| + floor).
+fn step_size<T: Real>(step: [T; 2], x: [T; 2], m: usize, f: T) -> T {
+    let s0 = step[0].abs() / (x[0].abs() + f);
+    if m == 2 {
+        s0.max(step[1].abs() / (x[1].abs() + f))
+    } else {
+        s0
+    }
+}
+
+/// A converged Newton solve: the unknowns and the energy there.
+type Converged<T> = ([T; 2], Energy<T>);
+
+/// Newton from `x` at pressure `p`: the converged unknowns, its iterations and the energy
+/// there, or None (the iteration count is returned either way). Each iteration evaluates the
+/// energy once (the accepted point of the line search is the next iterate's evaluation).
+/// Converged: a step below 4 u of the displacement, or, once below TOL_ULPS u, a step that no
+/// longer shrinks fourfold (the rounding floor of the gradient).
+fn newton<T: Real>(pot: &Potential<T>, mut x: [T; 2], p: T) -> (Option<Converged<T>>, u32) {
+    let m = pot.unknowns();
+    let u = T::c(T::UNIT_ROUNDOFF);
+    let tol = T::c(TOL_ULPS) * u;
+    let Some(mut en) = pot.eval(x) else { return (None, 0) };
+    let mut last = T::infinity();
+    let floor = T::c(STEP_FLOOR);
+    for it in 1..=NEWTON_MAX {
+        let f = en.pi(p);
+        let Some(step) = newton_step(f.g, f.h, m) else { return (None, it) };
+        let size = step_size(step, x, m, floor);
+        // Converged: the step is at 4 u; or Newton contracts quadratically and predicts the
+        // next step below 4 u (size^3 / last^2); or, below TOL_ULPS u, the steps stopped
+        // shrinking (the rounding floor).
+        let quadratic = it > 1 && size < T::c(0.25) * last && size * size * size <= T::c(4.0) * u * last * last;
+        if size <= T::c(4.0) * u || quadratic || (size <= tol && size > T::c(0.25) * last) {
+            let y = [x[0] + step[0], x[1] + step[1]];
+            return match pot.eval(y) {
+                Some(ey) => (Some((y, ey)), it),
+                None => (Some((x, en)), it),
+            };
+        }
+        last = size;
         // Backtrack into the domain and until the gradient's norm or the potential falls.
-        let gn = g[0] * g[0] + g[1] * g[1];
+        let gn = f.g[0] * f.g[0] + f.g[1] * f.g[1];
         let mut t = T::one();
         let mut next = None;
-        for _ in 0..40 {
+        for _ in 0..BACKTRACK_MAX {
             let y = [x[0] + t * step[0], x[1] + t * step[1]];
-            if pot.admissible(y) {
-                if let Some(fy) = pot.eval(y, p) {
-                    let gy = fy.g[0] * fy.g[0] + fy.g[1] * fy.g[1];
-                    if gy < gn || fy.v < f.v {
-                        next = Some(y);
-                        break;
-                    }
+            if let Some(ey) = pot.eval(y) {
+                let fy = ey.pi(p);
+                if fy.g[0] * fy.g[0] + fy.g[1] * fy.g[1] < gn || fy.v < f.v {
+                    next = Some((y, ey));
+                    break;
                 }
             }
             t *= T::c(0.5);
         }
-        x = next?;
-    }
-    None
-}
-
-/// Solve a tube at pressure `p` by continuation from the undeformed state, in precision `T`.
-pub fn solve<T: Real>(tube: &Tube, p: f64) -> Solution {
-    let pot = Potential::<T>::new(*tube);
-    let m = pot.unknowns();
-    let mut x = if m == 2 { [T::c(tube.inner), T::one()] } else { [T::one(), T::zero()] };
-    let mut iterations = 0;
-    let fail = |status, iterations| Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, iterations, residual: f64::NAN, status };
-    let mut last = None;
-    for k in 1..=CONTINUATION_STEPS {
-        let pk = T::c(p * k as f64 / CONTINUATION_STEPS as f64);
-        match newton(&pot, x, pk) {
-            Some((y, it, f)) => {
-                iterations += it;
-                // A stable equilibrium: the Hessian is positive definite.
-                let stable = if m == 2 { f.h[0] > T::zero() && f.h[0] * f.h[2] - f.h[1] * f.h[1] > T::zero() } else { f.h[0] > T::zero() };
-                if !stable {
-                    return fail(Status::LimitPoint, iterations);
-                }
+        match next {
+            Some((y, ey)) => {
                 x = y;
-                last = Some(f);
+                en = ey;
             }
-            None => return fail(Status::NoSolution, iterations),
+            None => return (None, it),
         }
     }
-    let f = last.expect("at least one continuation step");
-    let a2 = pot.a2_of(x).map(|d| d.v.f64()).unwrap_or(f64::NAN);
-    let lz = pot.lz_of(x).f64();
-    let (a0, b0) = (tube.inner, tube.outer);
-    let b = (a2 + (b0 * b0 - a0 * a0) / lz).sqrt();
-    let psi = match tube.winding {
-        Winding::Helix { alpha, hand } => hand * ((1.0 - lz * lz * alpha.cos().powi(2)).sqrt() - b / b0 * alpha.sin()) / (b * alpha.cos()),
-        _ => 0.0,
+    (None, NEWTON_MAX)
+}
+
+/// Solve a tube at pressure `p` in precision `T`: pressure continuation from rest with a
+/// tangent predictor (dx/dP = H^-1 grad v) and a Newton corrector, the step doubled after an
+/// accepted step and halved after a refused one. A step is refused when Newton fails, ends at
+/// an unstable equilibrium, or moves the predictor by more than [`CORRECTOR_RATIO`] of the
+/// predictor's own step (it jumped to another branch). Each case's path depends on its own
+/// values only, never on its neighbours or the chunking.
+///
+/// When the steps shrink below [`MIN_STEP`] (or [`MAX_ATTEMPTS`] run out) the status is
+/// `LimitPoint` if the Hessian's smallest eigenvalue has fallen below [`LIMIT_EIGEN_RATIO`]
+/// of its value at rest (the path is at a pressure maximum), else `NoSolution`. A converged
+/// equilibrium whose fibre multiplier is negative is `FibreSlack`:
+///
+/// ```text
+/// helix:     mu = -dPi/dpsi / dg/dpsi = -psi+ J / (sqrt(1 - lz^2 cos^2 alpha) b cos alpha),
+///            J = integral W'(I1) r^2 R dR, psi+ the twist of a right-handed fibre;
+/// hoop:      mu = -(dPi/da)_bare / (2 a)             (g = b^2 - B^2);
+/// balanced:  mu = -(dPi/da)_bare B^2 / (2 a sin^2 alpha)  (g = (b/B)^2 sin^2 alpha + lz^2 cos^2 alpha - 1),
+/// ```
+///
+/// with (dPi/da)_bare the derivative of the fibre-less potential at the solution; slack when
+/// mu < -TOL_ULPS u (1 + |p| / C10).
+pub fn solve<T: Real>(tube: &Tube, p: f64) -> Solution {
+    solve_with::<T>(tube, p, QUADRATURE)
+}
+
+/// [`solve`] with `n` Gauss-Legendre points over the wall.
+pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
+    let pot = Potential::<T>::new(tube, n);
+    let m = pot.unknowns();
+    let zero = T::zero();
+    let pt = T::c(p);
+    let tol = T::c(TOL_ULPS * T::UNIT_ROUNDOFF);
+    let mut x = [zero, zero];
+    let mut iterations = 0u32;
+    let fail = |status, iterations| Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, strain: f64::NAN, expansion: f64::NAN, iterations, residual: f64::NAN, status };
+    let Some(mut en) = pot.eval(x) else { return fail(Status::NoSolution, 0) };
+    if p == 0.0 {
+        // No load: the reference state, exactly.
+        let (a, b) = (tube.inner, tube.outer);
+        return Solution { a, lz: 1.0, b, psi: 0.0, strain: 0.0, expansion: 0.0, iterations: 0, residual: residual_of(en.e.g, m, tube), status: Status::Ok };
+    }
+    let eig0 = min_eigen(en.e.h, m);
+    if eig0 <= zero || eig0.is_nan() {
+        return fail(Status::NoSolution, 0);
+    }
+    let inv_a0 = T::one() / pot.a0;
+    let (mut s, mut h) = (zero, T::one());
+    let mut attempts = 0;
+    while s < T::one() && attempts < MAX_ATTEMPTS && h >= T::c(MIN_STEP) {
+        attempts += 1;
+        let s1 = if s + h < T::one() { s + h } else { T::one() };
+        let dp = (s1 - s) * pt;
+        // Tangent: H dx/dP = grad v at the last equilibrium.
+        let f = en.pi(s * pt);
+        let tangent = newton_step(en.v.g, f.h, m).map(|t| [-t[0], -t[1]]).unwrap_or([zero, zero]);
+        let pred = [x[0] + dp * tangent[0], x[1] + dp * tangent[1]];
+        let (got, it) = newton(&pot, pred, s1 * pt);
+        iterations += it;
+        let accepted = got.filter(|(y, ey)| {
+            let stable = min_eigen(ey.pi(s1 * pt).h, m) > zero;
+            // In the max norm of (u / A, e): the corrector's move against the predictor's.
+            let norm = |d: [T; 2]| if m == 2 { (d[0] * inv_a0).abs().max(d[1].abs()) } else { d[0].abs() };
+            let close = norm([y[0] - pred[0], y[1] - pred[1]]) <= T::c(CORRECTOR_RATIO) * norm([dp * tangent[0], dp * tangent[1]]) + tol;
+            stable && close
+        });
+        match accepted {
+            Some((y, ey)) => {
+                x = y;
+                en = ey;
+                s = s1;
+                h = h + h;
+            }
+            None => h *= T::c(0.5),
+        }
+    }
+    if s < T::one() {
+        let eig = min_eigen(en.pi(s * pt).h, m);
+        let status = if eig < T::c(LIMIT_EIGEN_RATIO) * eig0 { Status::LimitPoint } else { Status::NoSolution };
+        return fail(status, iterations);
+    }
+    let residual = residual_of(en.pi(pt).g, m, tube);
+    // The deformed state from the unknowns, without cancellation.
+    let e = if m == 2 { x[1] } else { x[0] };
+    let lz = T::one() + e;
+    let e1 = e / lz;
+    let e2 = e * (e + T::c(2.0));
+    let cc = pot.c * pot.c;
+    let d0 = match pot.mode {
+        0 | 1 => x[0] * (x[0] + pot.a0 + pot.a0),
+        2 => pot.wall * e1,
+        _ => pot.wall * e1 - pot.b02 * cc / (pot.s * pot.s) * e2,
     };
-    let scale = (p * a0 * a0 / 2.0).abs().max(f64::MIN_POSITIVE);
-    let residual = f.g[0].f64().abs().max(f.g[1].f64().abs()) * a0 / scale;
-    Solution { a: a2.sqrt(), lz, b, psi, iterations, residual, status: Status::Ok }
+    let db2 = d0 - pot.wall * e1;
+    let b0 = pot.b02.sqrt();
+    let b = (pot.b02 + db2).sqrt();
+    let a = (pot.a02 + d0).sqrt();
+    // Twist of a right-handed fibre, and the fibre's multiplier.
+    let (psi_plus, mu) = match pot.mode {
+        0 => (zero, zero),
+        1 => {
+            let q = (T::one() - lz * lz * cc).sqrt();
+            let psi = -(cc * e2 + pot.s * pot.s * db2 / pot.b02) / ((q + b * pot.s / b0) * b * pot.c);
+            let j = pot.twist_stiffness(d0, e, psi * psi);
+            (psi, -psi * j / (q * b * pot.c))
+        }
+        _ => {
+            let bare = Potential::<T> { mode: 0, ..Potential::new(tube, n) };
+            // u = a - A = d0 / (a + A).
+            let u = d0 / (a + pot.a0);
+            let da = bare.eval([u, e]).map(|en| en.pi(pt).g[0]).unwrap_or(T::nan());
+            let mu = if pot.mode == 2 { -da / (T::c(2.0) * a) } else { -da * pot.b02 / (T::c(2.0) * a * pot.s * pot.s) };
+            (zero, mu)
+        }
+    };
+    let hand = match tube.winding {
+        Winding::Helix { hand, .. } => hand,
+        _ => 1.0,
+    };
+    let slack_tol = tol * (T::one() + pt.abs() / T::c(tube.yeoh[0]));
+    let status = if !mu.is_finite() {
+        Status::NoSolution
+    } else if mu < -slack_tol {
+        Status::FibreSlack
+    } else {
+        Status::Ok
+    };
+    Solution { a: a.f64(), lz: lz.f64(), b: b.f64(), psi: hand * psi_plus.f64(), strain: e.f64(), expansion: (db2 / (b + b0)).f64(), iterations, residual, status }
 }
 
 /// Pi / (2 pi L) at (a, lz) in f64, without derivatives (for checks).
 pub fn potential(tube: &Tube, p: f64, a: f64, lz: f64) -> Option<f64> {
-    let pot = Potential::<f64>::new(*tube);
-    let x = if pot.unknowns() == 2 { [a, lz] } else { [lz, 0.0] };
-    pot.eval(x, p).map(|d| d.v)
+    let pot = Potential::<f64>::new(tube, QUADRATURE);
+    let x = if pot.unknowns() == 2 { [a - tube.inner, lz - 1.0] } else { [lz - 1.0, 0.0] };
+    pot.eval(x).map(|d| d.pi(p).v)
+}
+
+/// The loading curve of a bare tube by displacement control: for each deformed inner radius
+/// a, the stretch lz and pressure P with dPi/da = dPi/dlz = 0 (P eliminated:
+/// P = de/da / (dv/da), then dPi/dlz = 0 solved for lz by Newton from the previous point).
+/// The path passes a pressure maximum as an arc-length continuation does (a increases
+/// monotonically through the fold of a bare tube); used to check the limit-point status.
+pub fn bare_loading_curve(tube: &Tube, a_values: &[f64]) -> Vec<(f64, f64, f64)> {
+    let pot = Potential::<f64>::new(&Tube { winding: Winding::Bare, ..*tube }, QUADRATURE);
+    let mut lz = 1.0;
+    let mut out = vec![];
+    for &a in a_values {
+        // r(lz) = e_lz - P v_lz with P = e_a / v_a; Newton on lz by a secant (one unknown).
+        let res = |lz: f64| -> Option<(f64, f64)> {
+            let en = pot.eval([a - tube.inner, lz - 1.0])?;
+            let p = en.e.g[0] / en.v.g[0];
+            Some((en.e.g[1] - p * en.v.g[1], p))
+        };
+        let (mut l0, mut l1) = (lz, lz * (1.0 + 1e-6));
+        let Some((mut r0, _)) = res(l0) else { break };
+        let mut ok = None;
+        for _ in 0..100 {
+            let Some((r1, p1)) = res(l1) else { break };
+            if (l1 - l0).abs() < 1e-15 * l1 {
+                ok = Some((l1, p1));
+                break;
+            }
+            let l2 = l1 - r1 * (l1 - l0) / (r1 - r0);
+            (l0, r0, l1) = (l1, r1, l2);
+        }
+        let Some((l, p)) = ok else { break };
+        lz = l;
+        out.push((a, lz, p));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -343,6 +650,7 @@ mod tests {
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {
         let (x, w) = gauss_legendre(16);
+        assert_eq!(rule(16), &(x.clone(), w.clone()));
         assert!((w.iter().sum::<f64>() - 2.0).abs() < 1e-14);
         for k in 0..32 {
             let exact = if k % 2 == 1 { 0.0 } else { 2.0 / (k as f64 + 1.0) };
@@ -422,8 +730,8 @@ mod tests {
             let t = tube(w);
             let p = 0.06;
             let s = solve::<f64>(&t, p);
-            let pot = Potential::<f64>::new(t);
-            let d = |lz: f64| pot.eval([lz, 0.0], p).unwrap().g[0];
+            let pot = Potential::<f64>::new(&t, QUADRATURE);
+            let d = |lz: f64| pot.eval([lz - 1.0, 0.0]).unwrap().pi(p).g[0];
             let (mut lo, mut hi) = (0.999, 1.5);
             assert!(d(lo) < 0.0 && d(hi) > 0.0);
             for _ in 0..200 {
@@ -464,6 +772,112 @@ mod tests {
             assert_eq!(s.status, Status::Ok, "P {p}");
             assert!(s.a > last.0 && s.lz > last.1, "P {p}: {s:?}");
             last = (s.a, s.lz);
+        }
+    }
+
+    /// The first pressure maximum of a bare tube's loading curve (displacement control).
+    fn first_maximum(t: &Tube) -> f64 {
+        let a: Vec<f64> = (0..8000).map(|i| t.inner * (1.0 + 0.0005 * i as f64)).collect();
+        let c = bare_loading_curve(t, &a);
+        assert!(c.len() > 100, "the loading curve stopped after {} points", c.len());
+        let mut best = 0.0;
+        for &(_, _, p) in &c[1..] {
+            if p > best {
+                best = p;
+            } else {
+                return best;
+            }
+        }
+        panic!("no pressure maximum on the curve");
+    }
+
+    #[test]
+    fn a_bare_tube_reports_its_limit_point_where_the_loading_curve_peaks() {
+        // Neo-Hookean (C20 = 0) and a weakly stiffening Yeoh wall, thick and thin: the
+        // pressure-stretch curve has a maximum. Just below it the continuation reaches the
+        // pressure; just above it the status is limit_point, in f64 and f32.
+        for (c20, wall) in [(0.0, 5.0), (0.0, 1.0), (0.002, 1.0)] {
+            let t = Tube { inner: 6.5, outer: 6.5 + wall, yeoh: [0.11, c20, 0.0], winding: Winding::Bare };
+            let pmax = first_maximum(&t);
+            for f in [0.99, 0.999] {
+                let s = solve::<f64>(&t, f * pmax);
+                assert_eq!(s.status, Status::Ok, "C20 {c20}, wall {wall}: {f} Pmax");
+                assert!(s.residual < 1e-9);
+                assert_eq!(solve::<f32>(&t, f * pmax).status, Status::Ok, "f32, C20 {c20}, wall {wall}: {f} Pmax");
+            }
+            for f in [1.001, 1.01, 1.5] {
+                assert_eq!(solve::<f64>(&t, f * pmax).status, Status::LimitPoint, "C20 {c20}, wall {wall}: {f} Pmax");
+                assert_eq!(solve::<f32>(&t, f * pmax).status, Status::LimitPoint, "f32, C20 {c20}, wall {wall}: {f} Pmax");
+            }
+        }
+    }
+
+    #[test]
+    fn a_fibre_that_would_have_to_push_is_slack() {
+        // Under suction the tube shrinks: a hoop, balanced or helical fibre would be
+        // compressed. Under pressure it is in tension. A bare tube has no fibre to go slack.
+        let deg = std::f64::consts::PI / 180.0;
+        for w in [Winding::Hoop, Winding::Balanced { alpha: 75.0 * deg }, Winding::Helix { alpha: 81.0 * deg, hand: 1.0 }, Winding::Helix { alpha: 81.0 * deg, hand: -1.0 }] {
+            assert_eq!(solve::<f64>(&tube(w), 0.06).status, Status::Ok, "{w:?}");
+            assert_eq!(solve::<f64>(&tube(w), -0.02).status, Status::FibreSlack, "{w:?}");
+            assert_eq!(solve::<f32>(&tube(w), -0.02).status, Status::FibreSlack, "f32 {w:?}");
+        }
+        let s = solve::<f64>(&tube(Winding::Bare), -0.02);
+        assert_eq!(s.status, Status::Ok);
+        // Closed ends, incompressible: the axial strain is second order in P (Lame), so only
+        // the bore shrinks at first order.
+        assert!(s.a < 6.5 && (s.lz - 1.0).abs() < 1e-2, "{s:?}");
+    }
+
+    #[test]
+    fn the_fibre_multiplier_changes_sign_with_the_pressure() {
+        // Bracket: the helix's slack/taut switch is at P = 0 (the unloaded tube), not elsewhere.
+        let deg = std::f64::consts::PI / 180.0;
+        let t = tube(Winding::Helix { alpha: 84.0 * deg, hand: 1.0 });
+        for p in [1e-4, 1e-3, 0.01, 0.1] {
+            assert_eq!(solve::<f64>(&t, p).status, Status::Ok, "P {p}");
+            assert_eq!(solve::<f64>(&t, -p).status, Status::FibreSlack, "P -{p}");
+        }
+    }
+
+    #[test]
+    fn the_quadrature_and_the_displacement_form_agree_with_the_textbook_potential() {
+        // Pi from the textbook formulas (I1 from the stretches, psi from the fibre's length)
+        // by composite Simpson with 20,000 intervals, against the 16-point Gauss-Legendre
+        // potential in displacement form, at deformed states near and far from rest.
+        let deg = std::f64::consts::PI / 180.0;
+        for w in [Winding::Bare, Winding::Helix { alpha: 81.0 * deg, hand: 1.0 }, Winding::Hoop, Winding::Balanced { alpha: 60.0 * deg }] {
+            for t in [tube(w), Tube { inner: 6.5, outer: 7.5, yeoh: [0.11, 0.0, 0.003], winding: w }] {
+                let (a0, b0) = (t.inner, t.outer);
+                for (lz, a_free) in [(1.0001, 6.5013), (1.05, 7.2), (1.4, 9.0)] {
+                    let a = match w {
+                        Winding::Hoop => (b0 * b0 - (b0 * b0 - a0 * a0) / lz).sqrt(),
+                        Winding::Balanced { alpha } => ((1.0 - lz * lz * alpha.cos().powi(2)) * b0 * b0 / alpha.sin().powi(2) - (b0 * b0 - a0 * a0) / lz).sqrt(),
+                        _ => a_free,
+                    };
+                    assert!(a > 0.0, "{w:?} lz {lz}: no real deformed state");
+                    let r2 = |rr: f64| a * a + (rr * rr - a0 * a0) / lz;
+                    let b = r2(b0).sqrt();
+                    let psi = match w {
+                        Winding::Helix { alpha, .. } => ((1.0 - lz * lz * alpha.cos().powi(2)).sqrt() - b / b0 * alpha.sin()) / (b * alpha.cos()),
+                        _ => 0.0,
+                    };
+                    let f = |rr: f64| {
+                        let r2 = r2(rr);
+                        let i1 = rr * rr / (r2 * lz * lz) + r2 / (rr * rr) + lz * lz + r2 * psi * psi;
+                        let j = i1 - 3.0;
+                        (t.yeoh[0] * j + t.yeoh[1] * j * j + t.yeoh[2] * j * j * j) * rr
+                    };
+                    let n = 20_000;
+                    let h = (b0 - a0) / n as f64;
+                    let simpson: f64 = (0..=n).map(|k| f(a0 + k as f64 * h) * if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 }).sum::<f64>() * h / 3.0;
+                    let p = 0.06;
+                    let textbook = simpson - p * a * a * lz / 2.0;
+                    let got = potential(&t, p, a, lz).unwrap();
+                    let scale = simpson.abs() + p * a * a * lz / 2.0;
+                    assert!((got - textbook).abs() < 1e-10 * scale, "{w:?} B {b0} lz {lz}: {got} vs {textbook}");
+                }
+            }
         }
     }
 }

@@ -245,6 +245,7 @@ pub fn write(out: &Path, data: &Data, analyses: &[Analysis], optimum: Option<&Op
                 title: format!("{}: {} fit, R2 {}", a.response, a.model, g(fit.r2())),
                 points,
                 points_label: "data".into(),
+                marks: vec![],
             };
             let name = format!("fit-{}-{}.png", file_safe(&a.response), file_safe(&f.name));
             let cv = line_plot(&lp);
