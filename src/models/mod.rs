@@ -4,6 +4,7 @@
 
 pub mod free;
 pub mod robot;
+pub mod spiral;
 pub mod tube;
 
 use crate::error::{Error, SceneError};

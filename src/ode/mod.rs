@@ -4,6 +4,7 @@
 //! discontinuities, so no method ever steps across one).
 
 pub mod explicit;
+pub mod quadrature;
 pub mod rosenbrock;
 pub mod tableau;
 pub mod tridiag;

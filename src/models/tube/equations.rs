@@ -34,35 +34,7 @@
 use super::dual::Dual2;
 use crate::real::Real;
 
-/// Gauss-Legendre nodes and weights on [-1, 1] with `n` points (Newton on the Legendre
-/// polynomial P_n from the Chebyshev-like initial guesses; exact for degree 2n - 1).
-pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
-    let (mut x, mut w) = (vec![0.0; n], vec![0.0; n]);
-    for i in 0..n {
-        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            // P_n(z) and P_n'(z) by the three-term recurrence.
-            let (mut p0, mut p1) = (1.0, z);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
-            let pm = if n == 1 { 1.0 } else { p0 };
-            dp = n as f64 * (z * pn - pm) / (z * z - 1.0);
-            let dz = pn / dp;
-            z -= dz;
-            if dz.abs() < 1e-16 {
-                break;
-            }
-        }
-        x[i] = z;
-        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
-    }
-    (x, w)
-}
+pub use crate::ode::quadrature::{gauss_legendre, rule, MAX_QUADRATURE};
 
 /// How the fibre is wound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,8 +125,6 @@ pub struct Solution {
 /// takes 8, `precise` 16). Measured on seed 002's winding scene against 24 points: 8 points
 /// 5.4e-10 relative in the elongation, 10 points 1.5e-12, 12 points 7.6e-15 (rounding).
 pub const QUADRATURE: usize = 12;
-/// The most Gauss-Legendre points a solve may use.
-pub const MAX_QUADRATURE: usize = 32;
 /// Newton iterations per continuation step before the step is refused.
 pub const NEWTON_MAX: u32 = 16;
 /// Halvings of a refused Newton step (backtracking into the domain).
@@ -175,13 +145,6 @@ pub const TOL_ULPS: f64 = 1e3;
 /// unknowns are resolved to about u absolutely (u in units of A, and the axial strain).
 pub const STEP_FLOOR: f64 = 1.0;
 
-/// The Gauss-Legendre rule of `n` points on [-1, 1] (1..=[`MAX_QUADRATURE`]), computed once
-/// per n (the CPU and the kernel's table take it from here).
-pub fn rule(n: usize) -> &'static (Vec<f64>, Vec<f64>) {
-    static RULES: [std::sync::OnceLock<(Vec<f64>, Vec<f64>)>; MAX_QUADRATURE + 1] = [const { std::sync::OnceLock::new() }; MAX_QUADRATURE + 1];
-    let n = n.clamp(1, MAX_QUADRATURE);
-    RULES[n].get_or_init(|| gauss_legendre(n))
-}
 
 /// The kernel's mode code of a winding: 0 bare, 1 helix, 2 hoop, 3 balanced.
 pub fn mode(w: &Winding) -> u32 {
