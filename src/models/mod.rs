@@ -11,7 +11,7 @@ use crate::error::{Error, SceneError};
 use crate::model::Model;
 
 /// The models a scene may name.
-pub const NAMES: &[&str] = &["robot", "free", "tube"];
+pub const NAMES: &[&str] = &["robot", "free", "tube", "spiral"];
 
 /// Something done with a scene of any model (the engine is generic over the model).
 pub trait Visit {
@@ -27,6 +27,7 @@ pub fn with_model<V: Visit>(name: &str, file: &str, v: V) -> Result<V::Out, Erro
         "robot" => v.visit::<robot::RobotModel>(),
         "free" => v.visit::<free::FreeModel>(),
         "tube" => v.visit::<tube::TubeModel>(),
+        "spiral" => v.visit::<spiral::SpiralModel>(),
         other => Err(Error::Scene(SceneError::Invalid { file: file.into(), key: "model".into(), message: format!("unknown model \"{other}\"; expected one of {}", NAMES.join(", ")) })),
     }
 }

@@ -158,6 +158,60 @@ pub struct OutputCommon {
     pub slice_tables: bool,
 }
 
+/// `[load]` of the continuum models (tube, spiral): a gauge pressure and its unit.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Gauge pressure (absent: a sweep axis sets it).
+    pub pressure: Option<f64>,
+    /// Its unit (Pa, kPa, MPa, bar, psi).
+    pub unit: String,
+}
+
+/// `[output]` of a model whose results.csv is written by default (tube, spiral).
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CaseOutputSpec {
+    /// Output folder (default out/<name>/).
+    pub dir: Option<String>,
+    /// Write results.csv with every case (default true).
+    pub all: Option<bool>,
+    /// Rows of best.csv (default 10), ranked by the model's objective.
+    pub best: Option<usize>,
+    /// Heatmap metrics (default: the objective).
+    pub heatmaps: Option<Vec<String>>,
+    /// 2-D slices.
+    #[serde(default)]
+    pub slices: Vec<SliceSpec>,
+}
+
+impl CaseOutputSpec {
+    /// The common part of `[output]`, with `metric` drawn by default.
+    pub fn common(&self, metric: &str) -> OutputCommon {
+        OutputCommon {
+            dir: self.dir.clone(),
+            results: self.all.unwrap_or(true),
+            best: self.best.unwrap_or(10),
+            heatmaps: self.heatmaps.clone().unwrap_or_else(|| vec![metric.to_string()]),
+            slices: self.slices.clone(),
+            default_view: DefaultView::FirstTwoAtBest,
+            slice_tables: true,
+        }
+    }
+}
+
+/// A scalar a scene gives as a value or leaves to a sweep axis: the value, NaN where an axis
+/// sets it, or `default`; a value that is also swept, or neither given nor swept without a
+/// default, is an error (the message for the key).
+pub fn fixed_or_swept(v: Option<f64>, swept: bool, default: Option<f64>) -> Result<f64, String> {
+    match (v, swept) {
+        (Some(_), true) => Err("is also a sweep axis; give one or the other".into()),
+        (Some(v), false) => Ok(v),
+        (None, true) => Ok(f64::NAN),
+        (None, false) => default.ok_or_else(|| "expected a value or a sweep axis over it".into()),
+    }
+}
+
 /// A scene's envelope: its identity, case space spec, common outputs and run options.
 #[derive(Debug, Clone)]
 pub struct Envelope {

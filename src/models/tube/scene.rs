@@ -25,7 +25,7 @@
 use super::geometry::{self, Outer, MAX_SIDES};
 use crate::error::SceneError;
 use crate::scene::units::{length_unit, names, pressure_unit, LENGTH_UNITS, PRESSURE_UNITS};
-use crate::scene::{DefaultView, Envelope, OutputCommon, RunSpec, SliceSpec, SweepSpec};
+use crate::scene::{fixed_or_swept, CaseOutputSpec, Envelope, LoadSpec, RunSpec, SweepSpec};
 use serde::{Deserialize, Serialize};
 
 /// The TOML schema of a tube scene.
@@ -46,7 +46,7 @@ pub struct TubeSceneFile {
     pub sweep: Option<SweepSpec>,
     /// Outputs.
     #[serde(default)]
-    pub output: TubeOutputSpec,
+    pub output: CaseOutputSpec,
     /// How the sweep runs.
     #[serde(default)]
     pub run: RunSpec,
@@ -116,32 +116,7 @@ pub struct FibreSpec {
     pub diameter: Option<f64>,
 }
 
-/// `[load]`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct LoadSpec {
-    /// Internal pressure (gauge).
-    pub pressure: Option<f64>,
-    /// Its unit.
-    pub unit: String,
-}
 
-/// `[output]` of a tube scene.
-#[derive(Debug, Clone, Deserialize, Serialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct TubeOutputSpec {
-    /// Output folder (default out/<name>/).
-    pub dir: Option<String>,
-    /// Write results.csv with every case (default true).
-    pub all: Option<bool>,
-    /// Rows of best.csv, ranked by elongation (default 10).
-    pub best: Option<usize>,
-    /// Heatmap metrics (default elongation).
-    pub heatmaps: Option<Vec<String>>,
-    /// 2-D slices.
-    #[serde(default)]
-    pub slices: Vec<SliceSpec>,
-}
 
 /// Every settable scalar of a tube case, in the scene's units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -208,14 +183,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(TubeScene, Envelope)
     let swept: Vec<String> = sf.sweep.iter().flat_map(|s| s.swept_keys().map(|k| canonical_name(k).unwrap_or(k).to_string()).collect::<Vec<_>>()).collect();
     let is_swept = |k: &str| swept.iter().any(|s| s == k);
     // A value given in the file, or NaN where an axis sets it; neither is an error.
-    let value = |key: &str, v: Option<f64>, default: Option<f64>| -> Result<f64, SceneError> {
-        match (v, is_swept(key)) {
-            (Some(_), true) => Err(inv(key, "is also a sweep axis; give one or the other".into())),
-            (Some(v), false) => Ok(v),
-            (None, true) => Ok(f64::NAN),
-            (None, false) => default.ok_or_else(|| inv(key, "expected a value or a sweep axis over it".into())),
-        }
-    };
+    let value = |key: &str, v: Option<f64>, default: Option<f64>| -> Result<f64, SceneError> { fixed_or_swept(v, is_swept(key), default).map_err(|m| inv(key, m)) };
     // The channel: a circle by radius, or a shape (or side count) and an area.
     let (area, sides, by_radius) = match (&t.inner_radius, &t.channel) {
         (Some(_), Some(_)) => return Err(inv("tube.channel", "give `inner_radius` or `channel`, not both".into())),
@@ -294,19 +262,10 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(TubeScene, Envelope)
     let scene = TubeScene { unit: (t.unit.clone(), unit), material_unit: (m.unit.clone(), munit), load_unit: (sf.load.unit.clone(), lunit), outer: t.outer.unwrap_or(Outer::Circumscribed), base, by_radius };
     // Every fixed value is checked now (NaN: an axis sets it, checked with the axis).
     validate_fixed(&scene.base).map_err(|(k, msg)| inv(&k, msg))?;
-    let o = &sf.output;
     if sf.run.chunk == Some(0) {
         return Err(inv("run.chunk", "expected at least 1 case per chunk".into()));
     }
-    let common = OutputCommon {
-        dir: o.dir.clone(),
-        results: o.all.unwrap_or(true),
-        best: o.best.unwrap_or(10),
-        heatmaps: o.heatmaps.clone().unwrap_or_else(|| vec!["elongation".into()]),
-        slices: o.slices.clone(),
-        default_view: DefaultView::FirstTwoAtBest,
-        slice_tables: true,
-    };
+    let common = sf.output.common("elongation");
     let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
     Ok((scene, env))
 }
