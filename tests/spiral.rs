@@ -82,3 +82,20 @@ fn bad_spiral_input_is_refused_with_its_key_and_nothing_is_written() {
         assert!(!dir.path().join("out").exists(), "{key}");
     }
 }
+
+#[path = "common/hostile.rs"]
+mod hostile;
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 48, .. proptest::prelude::ProptestConfig::default() })]
+
+    /// Any hostile value in any numeric field of the spirals scene: an error, or cases that end
+    /// with a status and finite values where the status has them; arbitrary bytes never panic.
+    #[test]
+    fn spiral_scene_fields_take_any_value_without_panic(field in 0usize..14, v in 0usize..hostile::HOSTILE.len(), bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300)) {
+        const FIELDS: [&str; 14] = ["start_radius = 20.0", "length = 142.0", "top = 4.0", "side = 3.0", "bottom = 1.6", "chamber_area = 56.0", "aspect = 1.0", "c10 = 0.096", "c20 = 0.0095", "target_angle = 270.0", "max_pressure = 1.0", "nodes = 129", "stop = 0.24", "step = 0.01"];
+        let r = hostile::check_field::<softsweep::models::spiral::SpiralModel>(&scene(), FIELDS[field], hostile::HOSTILE[v], "unwinding");
+        proptest::prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+        let _ = softsweep::sweep::Sweep::<softsweep::models::spiral::SpiralModel>::parse(&String::from_utf8_lossy(&bytes), "b.toml", "b");
+    }
+}

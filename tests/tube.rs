@@ -262,3 +262,21 @@ fn the_quadrature_presets_hold_their_error_over_the_whole_box() {
         eprintln!("{n} points: worst {worst:e}");
     }
 }
+
+#[path = "common/hostile.rs"]
+mod hostile;
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, .. proptest::prelude::ProptestConfig::default() })]
+
+    /// Any hostile value in any numeric field of the winding scene: an error, or cases that end
+    /// with a status and finite values under `ok`; arbitrary bytes never panic.
+    #[test]
+    fn tube_scene_fields_take_any_value_without_panic(field in 0usize..11, v in 0usize..hostile::HOSTILE.len(), bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300)) {
+        const FIELDS: [&str; 11] = ["area = 132.665", "wall = 5.0", "length = 100.0", "c10 = 0.11", "c20 = 0.02", "diameter = 0.5", "pressure = 60.0", "start = 3.0", "stop = 15.0", "step = 0.1", "families = 1"];
+        let text = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/seed002-winding.toml")).unwrap();
+        let r = hostile::check_field::<softsweep::models::tube::TubeModel>(&text, FIELDS[field], hostile::HOSTILE[v], "elongation");
+        proptest::prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+        let _ = softsweep::sweep::Sweep::<softsweep::models::tube::TubeModel>::parse(&String::from_utf8_lossy(&bytes), "b.toml", "b");
+    }
+}
