@@ -119,7 +119,6 @@ pub fn pressure_scale(file: &str, flag: Option<&str>, header: Option<&str>) -> R
         (None, Some(h)) => h.to_string(),
         (None, None) => return Err(err(file, None, "no pressure unit: give --unit (Pa, kPa, 100kPa, bar, MPa, psi) or name it in the header, e.g. `pressure [kPa]`".into())),
     };
-    let v = crate::models::robot::constants::pressure_unit(&name)
-        .ok_or_else(|| err(file, None, format!("unknown pressure unit `{name}`; expected one of Pa, kPa, 100kPa, bar, MPa, psi")))?;
+    let v = crate::scene::units::lookup(crate::scene::units::PRESSURE_UNITS, &name, "pressure").map_err(|m| err(file, None, m))?;
     Ok((name, v))
 }

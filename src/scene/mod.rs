@@ -200,6 +200,24 @@ impl CaseOutputSpec {
     }
 }
 
+/// The canonical dotted key among `keys` that a user's `name` stands for: the key itself, the
+/// key without the model's `prefix` (`"tube."`), or its last component when only one key ends
+/// so.
+pub fn resolve_key(keys: &[&'static str], prefix: &str, name: &str) -> Option<&'static str> {
+    keys.iter().copied().find(|k| *k == name || k.strip_prefix(prefix) == Some(name)).or_else(|| {
+        let mut hits = keys.iter().copied().filter(|k| k.rsplit('.').next() == Some(name));
+        match (hits.next(), hits.next()) {
+            (Some(k), None) => Some(k),
+            _ => None,
+        }
+    })
+}
+
+/// The keys a sweep's axes or design factors set, canonical where `canonical` knows them.
+pub fn swept_canonical(sweep: &Option<SweepSpec>, canonical: impl Fn(&str) -> Option<&'static str>) -> Vec<String> {
+    sweep.iter().flat_map(|s| s.swept_keys().map(|k| canonical(k).unwrap_or(k).to_string()).collect::<Vec<_>>()).collect()
+}
+
 /// A scalar a scene gives as a value or leaves to a sweep axis: the value, NaN where an axis
 /// sets it, or `default`; a value that is also swept, or neither given nor swept without a
 /// default, is an error (the message for the key).

@@ -13,17 +13,13 @@ pub const PRESSURE_UNITS: &[(&str, f64)] = &[
 /// Length units with their value in m.
 pub const LENGTH_UNITS: &[(&str, f64)] = &[("m", 1.0), ("cm", 1e-2), ("mm", 1e-3), ("in", 0.0254)];
 
-/// Value of a pressure unit in Pa.
-pub fn pressure_unit(name: &str) -> Option<f64> {
-    PRESSURE_UNITS.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
-
-/// Value of a length unit in m.
-pub fn length_unit(name: &str) -> Option<f64> {
-    LENGTH_UNITS.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
-}
-
 /// The names of a unit table, for messages ("Pa, kPa, ...").
 pub fn names(table: &[(&str, f64)]) -> String {
     table.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// The value in SI of unit `name` from `table`, or the message naming what was expected
+/// (`what`: "length", "pressure", "stress").
+pub fn lookup(table: &[(&str, f64)], name: &str, what: &str) -> Result<f64, String> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| format!("unknown {what} unit `{name}`; expected one of {}", names(table)))
 }

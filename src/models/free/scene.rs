@@ -210,12 +210,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(FreeScene, Envelope)
             return Err(inv("model", format!("expected \"free\", got \"{}\"", sf.model)));
         }
         let f = &sf.free;
-        if !LENGTH_UNITS.iter().any(|(n, _)| *n == f.unit) {
-            return Err(inv(
-                "free.unit",
-                format!("unknown length unit `{}`; expected one of {}", f.unit, LENGTH_UNITS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")),
-            ));
-        }
+        crate::scene::units::lookup(LENGTH_UNITS, &f.unit, "length").map_err(|e| inv("free.unit", e))?;
         for (k, v) in [("free.radius", f.radius), ("free.length", f.length)] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(inv(k, format!("expected a positive length, got {v}")));

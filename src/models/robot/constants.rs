@@ -27,4 +27,4 @@ pub fn area_from_k(k: f64, cd: f64, rho: f64) -> f64 {
     k / (cd * (2.0 / rho).sqrt())
 }
 
-pub use crate::scene::units::{pressure_unit, PRESSURE_UNITS};
+pub use crate::scene::units::PRESSURE_UNITS;

@@ -4,7 +4,7 @@
 //! case in the scene's units, [`Params::validate`] is the one check of a case and
 //! [`Params::resolve`] turns it into SI model parameters.
 
-use super::constants::{self, pressure_unit, ACTUATOR_LENGTH, ACTUATOR_RADIUS};
+use super::constants::{self, ACTUATOR_LENGTH, ACTUATOR_RADIUS};
 use super::equations::{FlowLaw, RobotParams};
 use super::input::{WaveKind, Waveform};
 use super::keys::Key;
@@ -418,14 +418,9 @@ impl Params {
 }
 
 fn unit(file: &str, key: &str, name: &str) -> Result<(String, f64), SceneError> {
-    pressure_unit(name).map(|v| (name.to_string(), v)).ok_or_else(|| SceneError::Invalid {
-        file: file.into(),
-        key: key.into(),
-        message: format!(
-            "unknown pressure unit `{name}`; expected one of {}",
-            constants::PRESSURE_UNITS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-        ),
-    })
+    crate::scene::units::lookup(constants::PRESSURE_UNITS, name, "pressure")
+        .map(|v| (name.to_string(), v))
+        .map_err(|message| SceneError::Invalid { file: file.into(), key: key.into(), message })
 }
 
 /// Parse and validate a robot scene's text; `file` names it in errors, `stem` is the default

@@ -87,7 +87,14 @@ impl CaseOutcome for SpiralOutcome {
 pub struct SpiralModel {
     /// The parsed scene.
     pub scene: SpiralScene,
+    /// Pressures for a target unwinding already searched, keyed by everything of a case but
+    /// its pressure and by the precision (a pressure axis would repeat the same search on
+    /// every row); at most [`TARGET_CACHE`] entries, later cases search without caching.
+    targets: std::sync::Arc<std::sync::Mutex<std::collections::HashMap<String, Result<f64, StaticError>>>>,
 }
+
+/// Most entries of the target-pressure cache.
+pub const TARGET_CACHE: usize = 65_536;
 
 impl SpiralModel {
     /// The centreline of a case.
@@ -118,7 +125,7 @@ impl Model for SpiralModel {
 
     fn parse(text: &str, file: &str, stem: &str) -> Result<(Self, Envelope), SceneError> {
         let (scene, env) = scene::parse(text, file, stem)?;
-        Ok((SpiralModel { scene }, env))
+        Ok((SpiralModel { scene, targets: Default::default() }, env))
     }
     fn base(&self) -> &SpiralParams {
         &self.scene.base
@@ -196,7 +203,7 @@ impl Model for SpiralModel {
         SpiralCase { actuator, p: p.pressure * to_c10, target, c10_load: 1.0 / to_c10, nodes: s.nodes }
     }
     fn eval(&self, c: &SpiralCase, precision: Precision) -> SpiralOutcome {
-        fn go<T: crate::real::Real>(c: &SpiralCase) -> SpiralOutcome {
+        fn go<T: crate::real::Real>(m: &SpiralModel, c: &SpiralCase) -> SpiralOutcome {
             let a = &c.actuator;
             let cl = &a.centreline;
             let margin = cl.kappa0(0.0).max(cl.kappa0(cl.length)) * a.section.depth();
@@ -212,7 +219,20 @@ impl Model for SpiralModel {
             };
             let mut o = SpiralOutcome { status: 0, unwinding: shape.unwinding.to_degrees(), tip: shape.tip, rest_turning: turning, pressure_to_target: f64::NAN, curvature_margin: margin };
             if let Some((target, pmax)) = c.target {
-                match a.pressure_for::<T>(target, pmax, c.nodes) {
+                // The search does not depend on the pressure: the same for every row of a
+                // pressure axis (a pure function, so the cache never changes a result).
+                let key = format!("{}{:?}", T::NAME, (a, target, pmax, c.nodes));
+                let hit = m.targets.lock().ok().and_then(|t| t.get(&key).copied());
+                let found = hit.unwrap_or_else(|| {
+                    let r = a.pressure_for::<T>(target, pmax, c.nodes);
+                    if let Ok(mut t) = m.targets.lock() {
+                        if t.len() < TARGET_CACHE {
+                            t.insert(key, r);
+                        }
+                    }
+                    r
+                });
+                match found {
                     Ok(p) => o.pressure_to_target = p * c.c10_load,
                     Err(e) => o.status = code(e),
                 }
@@ -220,8 +240,8 @@ impl Model for SpiralModel {
             o
         }
         match precision {
-            Precision::F64 => go::<f64>(c),
-            Precision::F32 => go::<f32>(c),
+            Precision::F64 => go::<f64>(self, c),
+            Precision::F32 => go::<f32>(self, c),
         }
     }
     fn invalid(&self, _why: &Invalid) -> SpiralOutcome {

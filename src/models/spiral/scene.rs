@@ -33,8 +33,8 @@
 //! ```
 
 use crate::error::SceneError;
-use crate::scene::units::{length_unit, names, pressure_unit, LENGTH_UNITS, PRESSURE_UNITS};
-use crate::scene::{fixed_or_swept, CaseOutputSpec, Envelope, LoadSpec, RunSpec, SweepSpec};
+use crate::scene::units::{lookup, LENGTH_UNITS, PRESSURE_UNITS};
+use crate::scene::{fixed_or_swept, resolve_key, swept_canonical, CaseOutputSpec, Envelope, LoadSpec, RunSpec, SweepSpec};
 use serde::{Deserialize, Serialize};
 
 /// The TOML schema of a spiral scene.
@@ -181,7 +181,7 @@ pub struct SpiralScene {
 }
 
 /// The settable keys, canonical names.
-pub const KEYS: &[&str] = &[
+pub const KEYS: &[&'static str] = &[
     "spiral.centreline",
     "spiral.archimedes.a",
     "spiral.logarithmic.a",
@@ -206,10 +206,7 @@ pub const SPIRAL_METRICS: &[&str] = &["unwinding", "tip_x", "tip_y", "rest_turni
 
 /// The canonical key a user's name stands for (full, without `spiral.`, or the last part).
 pub fn canonical_name(name: &str) -> Option<&'static str> {
-    KEYS.iter().copied().find(|k| *k == name || k.strip_prefix("spiral.") == Some(name)).or_else(|| {
-        let hits: Vec<&str> = KEYS.iter().copied().filter(|k| k.rsplit('.').next() == Some(name)).collect();
-        (hits.len() == 1).then(|| hits[0])
-    })
+    resolve_key(KEYS, "spiral.", name)
 }
 
 const FAMILIES: &[&str] = &["archimedes", "logarithmic", "golden"];
@@ -227,10 +224,10 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(SpiralScene, Envelop
         }
     }
     let sp = &sf.spiral;
-    let unit = length_unit(&sp.unit).ok_or_else(|| inv("spiral.unit", format!("unknown length unit `{}`; expected one of {}", sp.unit, names(LENGTH_UNITS))))?;
-    let munit = pressure_unit(&sp.material.unit).ok_or_else(|| inv("spiral.material.unit", format!("unknown stress unit `{}`; expected one of {}", sp.material.unit, names(PRESSURE_UNITS))))?;
-    let lunit = pressure_unit(&sf.load.unit).ok_or_else(|| inv("load.unit", format!("unknown pressure unit `{}`; expected one of {}", sf.load.unit, names(PRESSURE_UNITS))))?;
-    let swept: Vec<String> = sf.sweep.iter().flat_map(|s| s.swept_keys().map(|k| canonical_name(k).unwrap_or(k).to_string()).collect::<Vec<_>>()).collect();
+    let unit = lookup(LENGTH_UNITS, &sp.unit, "length").map_err(|e| inv("spiral.unit", e))?;
+    let munit = lookup(PRESSURE_UNITS, &sp.material.unit, "stress").map_err(|e| inv("spiral.material.unit", e))?;
+    let lunit = lookup(PRESSURE_UNITS, &sf.load.unit, "pressure").map_err(|e| inv("load.unit", e))?;
+    let swept = swept_canonical(&sf.sweep, canonical_name);
     let is_swept = |k: &str| swept.iter().any(|s| s == k);
     let value = |key: &str, v: Option<f64>, default: Option<f64>| -> Result<f64, SceneError> { fixed_or_swept(v, is_swept(key), default).map_err(|m| inv(key, m)) };
     let centreline = match (&sp.centreline, is_swept("spiral.centreline")) {

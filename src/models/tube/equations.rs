@@ -57,6 +57,24 @@ pub enum Winding {
     },
 }
 
+impl Winding {
+    /// The fibre's angle from the axis (rad; 90 deg for hoop winding and a bare tube, whose
+    /// potential does not use it).
+    pub fn alpha(&self) -> f64 {
+        match *self {
+            Winding::Helix { alpha, .. } | Winding::Balanced { alpha } => alpha,
+            _ => std::f64::consts::FRAC_PI_2,
+        }
+    }
+    /// The sign of the twist: a helix's hand, +1 otherwise.
+    pub fn hand(&self) -> f64 {
+        match *self {
+            Winding::Helix { hand, .. } => hand,
+            _ => 1.0,
+        }
+    }
+}
+
 /// One tube: reference radii, Yeoh coefficients and winding, in consistent units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tube {
@@ -185,6 +203,7 @@ impl<T: Real> Energy<T> {
 /// helix: psi = -(cos^2(alpha) e (2 + e) + sin^2(alpha) (b^2 - B^2) / B^2)
 ///              / ((sqrt(q) + (b / B) sin(alpha)) b cos(alpha)),   q = 1 - lz^2 cos^2(alpha)
 /// ```
+#[derive(Clone)]
 struct Potential<T> {
     /// A, A^2, B^2, B^2 - A^2.
     a0: T,
@@ -212,10 +231,7 @@ impl<T: Real> Potential<T> {
             let r = mid + half * x[i];
             *node = (T::c(r), T::c(r * half * w[i]));
         }
-        let alpha = match tube.winding {
-            Winding::Helix { alpha, .. } | Winding::Balanced { alpha } => alpha,
-            _ => std::f64::consts::FRAC_PI_2,
-        };
+        let alpha = tube.winding.alpha();
         Potential {
             a0: T::c(a0),
             a02: T::c(a0 * a0),
@@ -536,7 +552,7 @@ pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
             (psi, -psi * j / (q * b * pot.c))
         }
         _ => {
-            let bare = Potential::<T> { mode: 0, ..Potential::new(tube, n) };
+            let bare = Potential::<T> { mode: 0, ..pot.clone() };
             // u = a - A = d0 / (a + A).
             let u = d0 / (a + pot.a0);
             let da = bare.eval([u, e]).map(|en| en.pi(pt).g[0]).unwrap_or(T::nan());
@@ -544,10 +560,7 @@ pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
             (zero, mu)
         }
     };
-    let hand = match tube.winding {
-        Winding::Helix { hand, .. } => hand,
-        _ => 1.0,
-    };
+    let hand = tube.winding.hand();
     let slack_tol = tol * (T::one() + pt.abs() / T::c(tube.yeoh[0]));
     let status = if !mu.is_finite() {
         Status::NoSolution

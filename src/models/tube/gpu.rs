@@ -3,7 +3,7 @@
 //! [`super::equations`], the one source both paths read), the Gauss-Legendre rule binding,
 //! and the decoding of outcomes.
 
-use super::equations::{self, mode, Solution, Status, Winding};
+use super::equations::{self, mode, Solution, Status};
 use super::TubeCase;
 use crate::gpu::{Binding, GpuContext, GpuError, Kernel, Layout, Prelude};
 
@@ -52,10 +52,7 @@ pub fn kernel(f64_: bool, n: usize) -> Kernel {
 /// The record of one case, as the CPU's potential computes its constants (in f64).
 pub fn record(c: &TubeCase, out: &mut Vec<f64>) {
     let t = &c.tube;
-    let alpha = match t.winding {
-        Winding::Helix { alpha, .. } | Winding::Balanced { alpha } => alpha,
-        _ => std::f64::consts::FRAC_PI_2,
-    };
+    let alpha = t.winding.alpha();
     let (a0, b0) = (t.inner, t.outer);
     out.extend([b0 * b0, b0 * b0 - a0 * a0, a0 * a0, t.yeoh[0], t.yeoh[1], t.yeoh[2], mode(&t.winding) as f64, alpha.cos(), alpha.sin(), c.p, (a0 + b0) / 2.0, (b0 - a0) / 2.0, a0]);
 }
@@ -91,10 +88,7 @@ pub fn evaluate(ctx: &GpuContext, cases: &[&TubeCase], f64_: bool, progress: &(d
         let v = ctx.run(&k, &[Binding::Reals(&rec), Binding::Reals(&rule)], part.len() * ol.stride(), part.len(), f64_)?;
         for (o, c) in v.chunks_exact(ol.stride()).zip(part) {
             let status = Status::from_code(o[ol.at("status")] as u32);
-            let hand = match c.tube.winding {
-                Winding::Helix { hand, .. } => hand,
-                _ => 1.0,
-            };
+            let hand = c.tube.winding.hand();
             let iterations = o[ol.at("iterations")] as u32;
             out.push(if matches!(status, Status::Ok | Status::FibreSlack) {
                 Solution {

@@ -24,8 +24,8 @@
 
 use super::geometry::{self, Outer, MAX_SIDES};
 use crate::error::SceneError;
-use crate::scene::units::{length_unit, names, pressure_unit, LENGTH_UNITS, PRESSURE_UNITS};
-use crate::scene::{fixed_or_swept, CaseOutputSpec, Envelope, LoadSpec, RunSpec, SweepSpec};
+use crate::scene::units::{lookup, LENGTH_UNITS, PRESSURE_UNITS};
+use crate::scene::{fixed_or_swept, resolve_key, swept_canonical, CaseOutputSpec, Envelope, LoadSpec, RunSpec, SweepSpec};
 use serde::{Deserialize, Serialize};
 
 /// The TOML schema of a tube scene.
@@ -176,11 +176,11 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(TubeScene, Envelope)
         return Err(inv("model", format!("expected \"tube\", got \"{}\"", sf.model)));
     }
     let t = &sf.tube;
-    let unit = length_unit(&t.unit).ok_or_else(|| inv("tube.unit", format!("unknown length unit `{}`; expected one of {}", t.unit, names(LENGTH_UNITS))))?;
+    let unit = lookup(LENGTH_UNITS, &t.unit, "length").map_err(|e| inv("tube.unit", e))?;
     let m = &t.material;
-    let munit = pressure_unit(&m.unit).ok_or_else(|| inv("tube.material.unit", format!("unknown stress unit `{}`; expected one of {}", m.unit, names(PRESSURE_UNITS))))?;
-    let lunit = pressure_unit(&sf.load.unit).ok_or_else(|| inv("load.unit", format!("unknown pressure unit `{}`; expected one of {}", sf.load.unit, names(PRESSURE_UNITS))))?;
-    let swept: Vec<String> = sf.sweep.iter().flat_map(|s| s.swept_keys().map(|k| canonical_name(k).unwrap_or(k).to_string()).collect::<Vec<_>>()).collect();
+    let munit = lookup(PRESSURE_UNITS, &m.unit, "stress").map_err(|e| inv("tube.material.unit", e))?;
+    let lunit = lookup(PRESSURE_UNITS, &sf.load.unit, "pressure").map_err(|e| inv("load.unit", e))?;
+    let swept = swept_canonical(&sf.sweep, canonical_name);
     let is_swept = |k: &str| swept.iter().any(|s| s == k);
     // A value given in the file, or NaN where an axis sets it; neither is an error.
     let value = |key: &str, v: Option<f64>, default: Option<f64>| -> Result<f64, SceneError> { fixed_or_swept(v, is_swept(key), default).map_err(|m| inv(key, m)) };
@@ -273,7 +273,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(TubeScene, Envelope)
 /// The canonical dotted name of a key as a user may write it (`pressure`, `load.pressure`,
 /// `winding_angle`, `tube.fibre.winding_angle`, `c10`, ...).
 pub fn canonical_name(name: &str) -> Option<&'static str> {
-    const KEYS: &[&str] = &[
+    const KEYS: &[&'static str] = &[
         "tube.inner_radius",
         "tube.channel.area",
         "tube.channel.sides",
@@ -288,7 +288,7 @@ pub fn canonical_name(name: &str) -> Option<&'static str> {
         "tube.fibre.diameter",
         "load.pressure",
     ];
-    KEYS.iter().copied().find(|k| *k == name || k.rsplit('.').next() == Some(name) || k.strip_prefix("tube.") == Some(name))
+    resolve_key(KEYS, "tube.", name)
 }
 
 /// Check the fixed values of a case (NaN values are set by axes and skipped): the key path
