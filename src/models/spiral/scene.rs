@@ -181,7 +181,7 @@ pub struct SpiralScene {
 }
 
 /// The settable keys, canonical names.
-pub const KEYS: &[&'static str] = &[
+pub const KEYS: &[&str] = &[
     "spiral.centreline",
     "spiral.archimedes.a",
     "spiral.logarithmic.a",

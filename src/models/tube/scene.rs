@@ -273,7 +273,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(TubeScene, Envelope)
 /// The canonical dotted name of a key as a user may write it (`pressure`, `load.pressure`,
 /// `winding_angle`, `tube.fibre.winding_angle`, `c10`, ...).
 pub fn canonical_name(name: &str) -> Option<&'static str> {
-    const KEYS: &[&'static str] = &[
+    const KEYS: &[&str] = &[
         "tube.inner_radius",
         "tube.channel.area",
         "tube.channel.sides",
