@@ -1,7 +1,8 @@
-//! The spiral model's quasi-static analysis (seed 001) through the command line: the three
-//! centrelines over a pressure axis (monotone unwinding, the pressure for 270 deg with
-//! Archimedes highest), a rest curvature the section cannot take as a status, the GPU refused
-//! with a reason, and bad input refused with its key and nothing written.
+//! The spiral model (seed 001) through the command line. Quasi-static: the three centrelines
+//! over a pressure axis (monotone unwinding, the pressure for 270 deg with Archimedes
+//! highest), gravity, a rest curvature the section cannot take as a status. Impact: the seed's
+//! Box-Behnken on a coarse rod (statuses, frequency = 1 / time, independent of chunking), and
+//! bad input refused with its key and nothing written.
 
 mod common;
 
@@ -9,6 +10,16 @@ fn run(dir: &std::path::Path, text: &str, args: &[&str]) -> std::process::Output
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     std::process::Command::new(common::bin()).arg("run").arg(&path).arg("--out").arg(dir.join("out")).args(args).env("XDG_RUNTIME_DIR", "/tmp").output().unwrap()
+}
+
+/// The scene is refused (exit 2) naming `key` and the file, and nothing is written.
+fn refused(text: &str, key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), text, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+    assert!(err.contains(key) && err.contains("scene.toml"), "{key}: {err}");
+    assert!(!dir.path().join("out").exists(), "{key}");
 }
 
 fn scene() -> String {
@@ -53,11 +64,13 @@ fn too_curved_not_reached_and_the_gpu_get_their_answers() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (h, r) = rows(dir.path());
     let st = h.iter().position(|x| x == "status").unwrap();
-    assert!(r[..75].iter().all(|x| x[st] == "too_curved"));
+    assert!(r[..75].iter().all(|x| x[st] == "invalid"));
     assert!(r[75..].iter().all(|x| x[st] == "not_reached"));
-    let g = run(tempfile::tempdir().unwrap().path(), &scene(), &["--backend", "gpu"]);
+    // Gravity in the static analysis is a CPU shooting method: the GPU is refused with why.
+    let grav = scene().replace("nodes = 129\n", "nodes = 129\ngravity = { g = 9.81, angle = 90.0 }\n");
+    let g = run(tempfile::tempdir().unwrap().path(), &grav, &["--backend", "gpu"]);
     assert_eq!(g.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&g.stderr).contains("no kernel yet"));
+    assert!(String::from_utf8_lossy(&g.stderr).contains("runs on the CPU only"), "{}", String::from_utf8_lossy(&g.stderr));
 }
 
 #[test]
@@ -70,16 +83,114 @@ fn bad_spiral_input_is_refused_with_its_key_and_nothing_is_written() {
         (s.replace("values = [0, 1, 2]", "values = [0, 1, 3]"), "spiral.centreline"),
         (s.replace("nodes = 129", "nodes = 128"), "analysis.nodes"),
         (s.replace("max_pressure = 1.0\n", ""), "analysis.max_pressure"),
-        (s.replace("[analysis]\n", "[analysis]\nkind = \"impact\"\n"), "analysis.kind"),
+        (s.replace("[analysis]\n", "[analysis]\nkind = \"dynamic\"\n"), "analysis.kind"),
+        (s.replace("[analysis]\n", "[analysis]\nkind = \"impact\"\n"), "analysis.rise"),
+        (s.replace("[analysis]\n", "[analysis]\nrise = \"step\"\n"), "analysis.rise"),
         (s.replace("unit = \"MPa\"\n\n[analysis]", "unit = \"GPa\"\n\n[analysis]"), "spiral.material.unit"),
     ];
     for (text, key) in bad {
+        refused(&text, key);
+    }
+}
+
+/// Seed 001's Box-Behnken scene on a coarse rod (8 segments) for speed.
+fn impact_scene() -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/seed001-bbd.toml");
+    std::fs::read_to_string(path).unwrap().replace("segments = 48", "segments = 8")
+}
+
+#[test]
+fn the_seed_box_behnken_runs_with_a_status_per_case_and_chunking_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), &impact_scene(), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, r) = rows(dir.path());
+    let c = |n: &str| h.iter().position(|x| x == n).unwrap();
+    assert_eq!(r.len(), 13);
+    let mut seen = std::collections::BTreeSet::new();
+    for x in &r {
+        seen.insert(x[c("status")].clone());
+        if x[c("status")] == "ok" {
+            let (t, f, force) = (x[c("time_to_impact")].parse::<f64>().unwrap(), x[c("frequency")].parse::<f64>().unwrap(), x[c("peak_force")].parse::<f64>().unwrap());
+            assert!((f * t - 1.0).abs() < 1e-12 && t > 0.0 && t < 0.5 && force > 0.0, "{x:?}");
+        } else {
+            // Censored: no values, never 0 N and 0 Hz.
+            assert_eq!(x[c("status")], "no_contact");
+            assert!(x[c("time_to_impact")].is_empty() && x[c("frequency")].is_empty() && x[c("peak_force")].is_empty(), "{x:?}");
+        }
+    }
+    assert!(seen.contains("ok"), "{seen:?}");
+    // The stiffest corner (BT 3, TT 5.5) does not reach the plate at 0.5 MPa.
+    let stiff = r.iter().find(|x| x[c("BT")] == "3" && x[c("TT")] == "5.5").unwrap();
+    assert_eq!(stiff[c("status")], "no_contact");
+    let one = tempfile::tempdir().unwrap();
+    let o = run(one.path(), &impact_scene(), &["--chunk", "1"]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::read(dir.path().join("out/results.csv")).unwrap(), std::fs::read(one.path().join("out/results.csv")).unwrap());
+    // And the response surfaces take it, the censored run left out and counted.
+    let fit = std::process::Command::new(common::bin()).args(["rsm"]).arg(dir.path().join("out")).args(["--factors", "BT,CS,TT", "--response", "frequency", "--maximize", "frequency"]).output().unwrap();
+    let text = String::from_utf8_lossy(&fit.stdout);
+    let censored = r.iter().filter(|x| x[c("status")] == "no_contact").count();
+    assert!(fit.status.success() && text.contains(&format!("n {}, left out {{\"no_contact\": {censored}}}", 13 - censored)), "{text}{}", String::from_utf8_lossy(&fit.stderr));
+}
+
+/// The same scenes on the GPU (both analyses, f64) give the CPU's statuses and values.
+#[test]
+fn the_gpu_gives_the_cpu_results_through_the_command_line() {
+    if common::gpu_context().is_none() {
+        return;
+    }
+    for text in [scene(), impact_scene()] {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let oa = run(a.path(), &text, &[]);
+        let ob = run(b.path(), &text, &["--backend", "gpu"]);
+        assert!(oa.status.success() && ob.status.success(), "{}", String::from_utf8_lossy(&ob.stderr));
+        let ((h, ra), (_, rb)) = (rows(a.path()), rows(b.path()));
+        let st = h.iter().position(|x| x == "status").unwrap();
+        assert_eq!(ra.len(), rb.len());
+        for (x, y) in ra.iter().zip(&rb) {
+            assert_eq!(x[st], y[st], "{x:?} vs {y:?}");
+            for (u, v) in x.iter().zip(y).skip(st + 1) {
+                if let (Ok(u), Ok(v)) = (u.parse::<f64>(), v.parse::<f64>()) {
+                    assert!((u - v).abs() <= 1e-9 * u.abs().max(1e-6), "{x:?} vs {y:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gravity_bends_the_quasi_static_spiral_one_way_or_the_other() {
+    let p270 = |extra: &str| -> f64 {
         let dir = tempfile::tempdir().unwrap();
+        let text = scene().replace("nodes = 129\n", &format!("nodes = 65\n{extra}")).replace("values = [0, 1, 2]", "values = [1]").replace("stop = 0.24", "stop = 0.0");
         let o = run(dir.path(), &text, &[]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
-        assert!(err.contains(key) && err.contains("scene.toml"), "{key}: {err}");
-        assert!(!dir.path().join("out").exists(), "{key}");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (h, r) = rows(dir.path());
+        r[0][h.iter().position(|x| x == "pressure_to_target").unwrap()].parse().unwrap()
+    };
+    let (none, up, down) = (p270(""), p270("gravity = { g = 9.81, angle = 90.0 }\n"), p270("gravity = { g = 9.81, angle = -90.0 }\n"));
+    assert!(up != none && down != none && (up - none).signum() != (down - none).signum(), "{none} {up} {down}");
+}
+
+#[test]
+fn bad_impact_input_is_refused_with_its_key() {
+    let s = impact_scene();
+    let bad = [
+        (s.replace("plate = { x = 128.39, y = 51.38, angle = 79.2, width = 30.0 }\n", ""), "analysis.plate.x"),
+        (s.replace("rise = \"exponential\"\n", ""), "analysis.rise"),
+        (s.replace("rise = \"exponential\"", "rise = \"linear\""), "analysis.rise"),
+        (s.replace("rise_time = 0.02\n", ""), "analysis.rise_time"),
+        (s.replace("rise = \"exponential\"", "rise = \"orifice\""), "analysis.valve"),
+        (s.replace("damping = 5.0", "damping = -5.0"), "analysis.damping"),
+        (s.replace("segments = 8", "segments = 1"), "analysis.segments"),
+        (s.replace("t_max = 0.2", "t_max = 0.2\ncourant = 2.0"), "analysis.courant"),
+        (s.replace("width = 30.0", "width = -30.0"), "analysis.plate.width"),
+        (s.replace("density = 1070.0", "density = 0.0"), "spiral.material.density"),
+        (s.replace("t_max = 0.2", "t_max = 0.2\ntarget_angle = 270.0"), "analysis.target_angle"),
+    ];
+    for (text, key) in bad {
+        refused(&text, key);
     }
 }
 
@@ -97,5 +208,14 @@ proptest::proptest! {
         let r = hostile::check_field::<softsweep::models::spiral::SpiralModel>(&scene(), FIELDS[field], hostile::HOSTILE[v], "unwinding");
         proptest::prop_assert!(r.is_ok(), "{}", r.unwrap_err());
         let _ = softsweep::sweep::Sweep::<softsweep::models::spiral::SpiralModel>::parse(&String::from_utf8_lossy(&bytes), "b.toml", "b");
+    }
+
+    /// The same for the impact scene's fields (a 4-segment rod and a short run, for speed).
+    #[test]
+    fn impact_scene_fields_take_any_value_without_panic(field in 0usize..12, v in 0usize..hostile::HOSTILE.len()) {
+        const FIELDS: [&str; 12] = ["start_radius = 20.0", "length = 142.0", "side = 3.0", "c10 = 0.096", "density = 1070.0", "rise_time = 0.02", "damping = 5.0", "t_max = 0.05", "x = 128.39", "angle = 79.2", "width = 30.0", "pressure = 0.5"];
+        let text = impact_scene().replace("segments = 8", "segments = 4").replace("t_max = 0.2", "t_max = 0.05").replace("center_points = 5", "center_points = 1");
+        let r = hostile::check_field::<softsweep::models::spiral::SpiralModel>(&text, FIELDS[field], hostile::HOSTILE[v], "frequency");
+        proptest::prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 }

@@ -95,10 +95,72 @@ impl<T: Real, const N: usize> TridiagLu<T, N> {
     }
 }
 
+/// The slice forms, for systems whose size is known at run time (the spiral rod's segment
+/// constraints): factor once, solve many times (a chord iteration reuses the factors).
+/// Factor the tridiagonal matrix (sub, diag, sup) in place: sub becomes the elimination
+/// multipliers, diag the pivots' reciprocals (one division per row); false if a pivot vanishes.
+pub fn factor<T: Real>(sub: &mut [T], diag: &mut [T], sup: &[T]) -> bool {
+    for i in 0..diag.len() {
+        if i > 0 {
+            sub[i] *= diag[i - 1];
+            diag[i] -= sub[i] * sup[i - 1];
+        }
+        if diag[i] == T::zero() {
+            return false;
+        }
+        diag[i] = T::one() / diag[i];
+    }
+    true
+}
+
+/// Solve with a [`factor`]ed matrix; rhs becomes x.
+pub fn solve_factored<T: Real>(sub: &[T], inv: &[T], sup: &[T], rhs: &mut [T]) {
+    let n = inv.len();
+    for i in 1..n {
+        let r = rhs[i - 1];
+        rhs[i] -= sub[i] * r;
+    }
+    rhs[n - 1] *= inv[n - 1];
+    for i in (0..n - 1).rev() {
+        let r = rhs[i + 1];
+        rhs[i] = (rhs[i] - sup[i] * r) * inv[i];
+    }
+}
+
+/// Solve the tridiagonal system (sub, diag, sup) x = rhs in place (rhs becomes x; sub and diag
+/// are overwritten); false if a pivot vanishes.
+pub fn thomas<T: Real>(sub: &mut [T], diag: &mut [T], sup: &[T], rhs: &mut [T]) -> bool {
+    if !factor(sub, diag, sup) {
+        return false;
+    }
+    solve_factored(sub, diag, sup, rhs);
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
+
+    #[test]
+    fn the_slice_form_matches_nalgebra_and_reuses_its_factors() {
+        let (sub, diag, sup): ([f64; 5], [f64; 5], [f64; 5]) = ([0.0, 0.3, -1.2, 0.7, 0.2], [-2.0, -3.5, -1.0, -4.0, 2.5], [0.5, 1.1, -0.4, 0.9, 0.0]);
+        let m = DMatrix::from_fn(5, 5, |i, j| if i == j { diag[i] } else if j + 1 == i { sub[i] } else if i + 1 == j { sup[i] } else { 0.0 });
+        let (mut l, mut d) = (sub, diag);
+        assert!(factor(&mut l, &mut d, &sup));
+        for b in [[1.0, -2.0, 0.5, 3.0, -1.0], [0.0, 1.0, 0.0, 0.0, 2.0]] {
+            let want = m.clone().lu().solve(&DVector::from_row_slice(&b)).unwrap();
+            let mut x = b;
+            solve_factored(&l, &d, &sup, &mut x);
+            let (mut l2, mut d2, mut y) = (sub, diag, b);
+            assert!(thomas(&mut l2, &mut d2, &sup, &mut y));
+            for i in 0..5 {
+                assert!((x[i] - want[i]).abs() < 1e-13 && (y[i] - want[i]).abs() < 1e-13, "{i}: {} {} {}", x[i], y[i], want[i]);
+            }
+        }
+        let (mut l, mut d): ([f64; 2], [f64; 2]) = ([0.0, 1.0], [0.0, 1.0]);
+        assert!(!factor(&mut l, &mut d, &[1.0, 0.0]));
+    }
 
     #[test]
     fn thomas_matches_nalgebra_lu() {

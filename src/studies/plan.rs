@@ -9,14 +9,17 @@ use crate::output::fmt_f64;
 use crate::scene::{expand, Design, SweepSpec};
 use std::path::Path;
 
+/// A design file, or a whole scene (with `model`) whose other sections are the model's.
 #[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
 struct PlanFile {
     #[allow(dead_code)]
     name: Option<String>,
     #[allow(dead_code)]
     description: Option<String>,
+    model: Option<String>,
     sweep: SweepSpec,
+    #[serde(flatten)]
+    rest: toml::Table,
 }
 
 /// The design of a file holding a `[sweep]` section with a design and its factors (any keys).
@@ -25,6 +28,11 @@ pub fn load(path: &Path) -> Result<Design<usize>, Error> {
     let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { file: file.clone(), source })?;
     let pf: PlanFile = crate::scene::parse_toml(&text, &file)?;
     let inv = |key: String, message: String| Error::Scene(SceneError::Invalid { file: file.clone(), key, message });
+    if pf.model.is_none() {
+        if let Some(k) = pf.rest.keys().next() {
+            return Err(inv(k.clone(), "unknown field in a design file: expected `name`, `description` and `[sweep]` (or a whole scene with `model`)".into()));
+        }
+    }
     if pf.sweep.factors.is_empty() {
         return Err(inv("sweep.factors".into(), "a design file needs [sweep] design = \"...\" and [[sweep.factors]] (key, low, high)".into()));
     }

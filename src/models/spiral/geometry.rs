@@ -121,8 +121,13 @@ impl Centreline {
     /// The total turning of the rest centreline, integral of kappa0 ds (rad): the angle the
     /// tangent turns through from base to tip.
     pub fn turning(&self) -> f64 {
-        // The tangent angle of a polar curve is theta + atan(r / r'): closed form per family.
-        let t1 = self.spiral.theta_at(self.theta_start, self.length);
+        self.turning_to(self.length)
+    }
+    /// The rest tangent's turning from the base to arc length `s`, integral_0^s kappa0 ds
+    /// (rad): the tangent angle of a polar curve is theta + atan(r / r'), closed form per
+    /// family.
+    pub fn turning_to(&self, s: f64) -> f64 {
+        let t1 = self.spiral.theta_at(self.theta_start, s);
         let tangent = |t: f64| match (self.spiral, self.spiral.growth()) {
             (Spiral::Archimedes { .. }, _) => t + t.atan(),
             (_, Some((_, b))) => t + (1.0 / b).atan(),

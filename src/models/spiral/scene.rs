@@ -124,13 +124,15 @@ pub struct MaterialSpec {
     pub c20: Option<f64>,
     /// Stress unit.
     pub unit: String,
+    /// Density, kg/m^3 (default 1070, a silicone: a reading; the impact analysis only).
+    pub density: Option<f64>,
 }
 
 /// `[analysis]`.
 #[derive(Debug, Clone, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// "static" (the only analysis so far).
+    /// "static" (default) or "impact".
     pub kind: Option<String>,
     /// Unwinding (deg) whose pressure is wanted.
     pub target_angle: Option<f64>,
@@ -138,6 +140,95 @@ pub struct AnalysisSpec {
     pub max_pressure: Option<f64>,
     /// Nodes along the arc (odd).
     pub nodes: Option<usize>,
+    /// Impact: rod segments N (default 16).
+    pub segments: Option<usize>,
+    /// Impact: Gauss points per strip of the section (default 4).
+    pub section_points: Option<usize>,
+    /// Impact: the step as a fraction of the stability bound (default 0.7).
+    pub courant: Option<f64>,
+    /// Impact: end of the run, s (default 1).
+    pub t_max: Option<f64>,
+    /// Impact: most steps (default 10^7).
+    pub max_steps: Option<u64>,
+    /// Impact: mass-proportional damping, 1/s (default 0).
+    pub damping: Option<f64>,
+    /// Impact: "step", "ramp", "exponential" or "orifice".
+    pub rise: Option<String>,
+    /// Impact: the ramp's duration or the exponential's time constant, s.
+    pub rise_time: Option<f64>,
+    /// Impact: orifice coefficient k in dP/dt = k sqrt(P_s - P), (load unit)^(1/2) / s.
+    pub valve: Option<f64>,
+    /// Impact: the plate.
+    pub plate: Option<PlateSpec>,
+    /// Gravity (both analyses; absent: none).
+    pub gravity: Option<GravitySpec>,
+}
+
+/// `[analysis.plate]`: a rigid rectangle in the base frame (base at the origin, its tangent
+/// along +x, the spiral curling towards +y).
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PlateSpec {
+    /// Centre of the face, x (length unit).
+    pub x: Option<f64>,
+    /// Centre of the face, y (length unit).
+    pub y: Option<f64>,
+    /// Direction of the face's outward normal, deg from +x.
+    pub angle: Option<f64>,
+    /// Face width (length unit).
+    pub width: Option<f64>,
+    /// Depth behind the face (length unit; default the width).
+    pub thickness: Option<f64>,
+    /// Winkler stiffness, force per rod length per penetration (material unit; default
+    /// 8 C10 W / H).
+    pub stiffness: Option<f64>,
+}
+
+/// `[analysis.gravity]`.
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct GravitySpec {
+    /// m/s^2 (default 9.81).
+    pub g: Option<f64>,
+    /// Direction of gravity, deg from the base tangent (default -90).
+    pub angle: Option<f64>,
+}
+
+/// The analysis of a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Kind {
+    /// Quasi-static shape and target pressure.
+    Static,
+    /// Dynamic rod striking the plate.
+    Impact,
+}
+
+/// The pressure's rise (impact).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum RiseKind {
+    /// Instant.
+    Step,
+    /// Linear over rise_time.
+    Ramp,
+    /// First order, time constant rise_time.
+    Exponential,
+    /// Orifice with coefficient valve.
+    Orifice,
+}
+
+/// The run settings of the impact analysis (not sweepable).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ImpactSettings {
+    /// Rise law.
+    pub rise: RiseKind,
+    /// Segments.
+    pub segments: usize,
+    /// Gauss points per strip.
+    pub section_points: usize,
+    /// Fraction of the stability bound.
+    pub courant: f64,
+    /// Most steps.
+    pub max_steps: u64,
 }
 
 
@@ -163,6 +254,9 @@ pub struct SpiralParams {
     pub target_angle: f64,
     /// Pressure limit of the target search (load unit).
     pub max_pressure: f64,
+    /// Density, damping, rise time, valve, t_max, plate x, y, angle, width, thickness,
+    /// stiffness, gravity g, gravity angle ([`KEYS`] 17..; NaN: not given / default).
+    pub dynamic: [f64; 13],
 }
 
 /// A parsed spiral scene: the model's part.
@@ -176,6 +270,12 @@ pub struct SpiralScene {
     pub load_unit: (String, f64),
     /// Nodes along the arc.
     pub nodes: usize,
+    /// The analysis.
+    pub kind: Kind,
+    /// Impact settings.
+    pub impact: ImpactSettings,
+    /// Whether gravity is on.
+    pub gravity: bool,
     /// Base values.
     pub base: SpiralParams,
 }
@@ -199,14 +299,36 @@ pub const KEYS: &[&str] = &[
     "load.pressure",
     "analysis.target_angle",
     "analysis.max_pressure",
+    "spiral.material.density",
+    "analysis.damping",
+    "analysis.rise_time",
+    "analysis.valve",
+    "analysis.t_max",
+    "analysis.plate.x",
+    "analysis.plate.y",
+    "analysis.plate.angle",
+    "analysis.plate.width",
+    "analysis.plate.thickness",
+    "analysis.plate.stiffness",
+    "analysis.gravity.g",
+    "analysis.gravity.angle",
 ];
+
+/// Metrics of an impact scene.
+pub const IMPACT_METRICS: &[&str] = &["time_to_impact", "frequency", "peak_force", "tip_speed", "contact_arc", "steps"];
 
 /// Metrics of a spiral scene.
 pub const SPIRAL_METRICS: &[&str] = &["unwinding", "tip_x", "tip_y", "rest_turning", "pressure_to_target", "curvature_margin"];
 
 /// The canonical key a user's name stands for (full, without `spiral.`, or the last part).
+/// Seed 001's names for the section factors (Table IV): BT, CS, TT.
 pub fn canonical_name(name: &str) -> Option<&'static str> {
-    resolve_key(KEYS, "spiral.", name)
+    match name {
+        "BT" => Some("spiral.section.bottom"),
+        "CS" => Some("spiral.section.chamber_area"),
+        "TT" => Some("spiral.section.top"),
+        _ => resolve_key(KEYS, "spiral.", name),
+    }
 }
 
 const FAMILIES: &[&str] = &["archimedes", "logarithmic", "golden"];
@@ -218,11 +340,11 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(SpiralScene, Envelop
     if sf.model != "spiral" {
         return Err(inv("model", format!("expected \"spiral\", got \"{}\"", sf.model)));
     }
-    if let Some(k) = &sf.analysis.kind {
-        if k != "static" {
-            return Err(inv("analysis.kind", format!("expected \"static\" (the impact analysis is not implemented yet), got \"{k}\"")));
-        }
-    }
+    let kind = match sf.analysis.kind.as_deref() {
+        None | Some("static") => Kind::Static,
+        Some("impact") => Kind::Impact,
+        Some(k) => return Err(inv("analysis.kind", format!("expected \"static\" or \"impact\", got \"{k}\""))),
+    };
     let sp = &sf.spiral;
     let unit = lookup(LENGTH_UNITS, &sp.unit, "length").map_err(|e| inv("spiral.unit", e))?;
     let munit = lookup(PRESSURE_UNITS, &sp.material.unit, "stress").map_err(|e| inv("spiral.material.unit", e))?;
@@ -271,16 +393,61 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(SpiralScene, Envelop
         pressure: value("load.pressure", sf.load.pressure, None)?,
         target_angle: value("analysis.target_angle", a.target_angle, Some(f64::NAN))?,
         max_pressure: value("analysis.max_pressure", a.max_pressure, Some(f64::NAN))?,
+        dynamic: [f64::NAN; 13],
     };
+    let impact = impact_settings(a, kind, &inv)?;
+    let mut base = base;
+    let (pl, gr) = (a.plate.clone(), a.gravity.clone());
+    let gravity = gr.is_some() || is_swept("analysis.gravity.g") || is_swept("analysis.gravity.angle");
+    let dynamic = [
+        ("spiral.material.density", m.density, Some(1070.0)),
+        ("analysis.damping", a.damping, Some(0.0)),
+        ("analysis.rise_time", a.rise_time, Some(f64::NAN)),
+        ("analysis.valve", a.valve, Some(f64::NAN)),
+        ("analysis.t_max", a.t_max, Some(1.0)),
+        ("analysis.plate.x", pl.as_ref().and_then(|p| p.x), Some(f64::NAN)),
+        ("analysis.plate.y", pl.as_ref().and_then(|p| p.y), Some(f64::NAN)),
+        ("analysis.plate.angle", pl.as_ref().and_then(|p| p.angle), Some(f64::NAN)),
+        ("analysis.plate.width", pl.as_ref().and_then(|p| p.width), Some(f64::NAN)),
+        ("analysis.plate.thickness", pl.as_ref().and_then(|p| p.thickness), Some(f64::NAN)),
+        ("analysis.plate.stiffness", pl.as_ref().and_then(|p| p.stiffness), Some(f64::NAN)),
+        ("analysis.gravity.g", gr.as_ref().and_then(|g| g.g), Some(if gravity { 9.81 } else { 0.0 })),
+        ("analysis.gravity.angle", gr.as_ref().and_then(|g| g.angle), Some(-90.0)),
+    ];
+    for (i, (key, v, default)) in dynamic.into_iter().enumerate() {
+        base.dynamic[i] = value(key, v, default)?;
+    }
+    if kind == Kind::Impact {
+        // What the impact analysis needs, given or swept.
+        let need = |key: &str, v: f64, what: &str| -> Result<(), SceneError> { if v.is_nan() && !is_swept(key) { Err(inv(key, format!("the impact analysis needs {what}"))) } else { Ok(()) } };
+        need("analysis.plate.x", base.dynamic[5], "the plate's face centre x (length unit)")?;
+        need("analysis.plate.y", base.dynamic[6], "the plate's face centre y (length unit)")?;
+        need("analysis.plate.angle", base.dynamic[7], "the direction of the plate's outward normal (deg)")?;
+        need("analysis.plate.width", base.dynamic[8], "the plate's width (length unit)")?;
+        match impact.rise {
+            RiseKind::Ramp | RiseKind::Exponential => need("analysis.rise_time", base.dynamic[2], "rise_time (s) for this rise")?,
+            RiseKind::Orifice => need("analysis.valve", base.dynamic[3], "valve (the orifice coefficient, (load unit)^(1/2)/s)")?,
+            RiseKind::Step => {}
+        }
+        if !base.target_angle.is_nan() || is_swept("analysis.target_angle") {
+            return Err(inv("analysis.target_angle", "belongs to the static analysis (kind = \"static\")".into()));
+        }
+    } else {
+        for (k, v) in [("analysis.plate", pl.is_some()), ("analysis.rise", a.rise.is_some()), ("analysis.segments", a.segments.is_some()), ("analysis.damping", a.damping.is_some()), ("analysis.valve", a.valve.is_some()), ("analysis.rise_time", a.rise_time.is_some()), ("analysis.t_max", a.t_max.is_some())] {
+            if v {
+                return Err(inv(k, "belongs to the impact analysis (kind = \"impact\")".into()));
+            }
+        }
+    }
     if (!base.target_angle.is_nan() || is_swept("analysis.target_angle")) && base.max_pressure.is_nan() && !is_swept("analysis.max_pressure") {
         return Err(inv("analysis.max_pressure", "a target_angle needs the upper end of the pressure search (max_pressure, in the load unit)".into()));
     }
-    let scene = SpiralScene { unit: (sp.unit.clone(), unit), material_unit: (m.unit.clone(), munit), load_unit: (sf.load.unit.clone(), lunit), nodes, base };
+    let scene = SpiralScene { unit: (sp.unit.clone(), unit), material_unit: (m.unit.clone(), munit), load_unit: (sf.load.unit.clone(), lunit), nodes, kind, impact, gravity, base };
     check(&scene.base, true).map_err(|(k, msg)| inv(&k, msg))?;
     if sf.run.chunk == Some(0) {
         return Err(inv("run.chunk", "expected at least 1 case per chunk".into()));
     }
-    let common = sf.output.common("unwinding");
+    let common = sf.output.common(if kind == Kind::Impact { "peak_force" } else { "unwinding" });
     let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
     Ok((scene, env))
 }
@@ -327,5 +494,61 @@ pub fn check(p: &SpiralParams, skip_nan: bool) -> Result<(), (String, String)> {
     if !(p.max_pressure.is_nan() || p.max_pressure > 0.0 && p.max_pressure.is_finite()) {
         return err("analysis.max_pressure", format!("expected a positive pressure, got {}", p.max_pressure));
     }
+    // The impact keys: NaN stands for "not given" where a default or no use applies.
+    let d = &p.dynamic;
+    type Rule = (usize, &'static str, fn(f64) -> bool);
+    let rules: [Rule; 13] = [
+        (0, "a positive density (kg/m^3)", |v| v > 0.0),
+        (1, "a damping of at least 0 (1/s)", |v| v >= 0.0),
+        (2, "a positive rise time (s)", |v| v > 0.0),
+        (3, "a positive valve coefficient", |v| v > 0.0),
+        (4, "a positive end time (s)", |v| v > 0.0),
+        (5, "a finite x", |_| true),
+        (6, "a finite y", |_| true),
+        (7, "a finite angle (deg)", |_| true),
+        (8, "a positive width", |v| v > 0.0),
+        (9, "a positive thickness", |v| v > 0.0),
+        (10, "a positive stiffness", |v| v > 0.0),
+        (11, "a gravity of at least 0 (m/s^2)", |v| v >= 0.0),
+        (12, "a finite angle (deg)", |_| true),
+    ];
+    for (i, what, ok) in rules {
+        let v = d[i];
+        if !v.is_nan() && (!v.is_finite() || !ok(v)) {
+            return err(KEYS[17 + i], format!("expected {what}, got {v}"));
+        }
+    }
     Ok(())
 }
+
+/// The impact settings of `[analysis]` (defaults where the analysis is static).
+fn impact_settings(a: &AnalysisSpec, kind: Kind, inv: &dyn Fn(&str, String) -> SceneError) -> Result<ImpactSettings, SceneError> {
+    let rise = match a.rise.as_deref() {
+        None if kind == Kind::Impact => return Err(inv("analysis.rise", "the impact analysis needs the pressure's rise: \"step\", \"ramp\", \"exponential\" or \"orifice\"".into())),
+        None | Some("step") => RiseKind::Step,
+        Some("ramp") => RiseKind::Ramp,
+        Some("exponential") => RiseKind::Exponential,
+        Some("orifice") => RiseKind::Orifice,
+        Some(r) => return Err(inv("analysis.rise", format!("expected \"step\", \"ramp\", \"exponential\" or \"orifice\", got \"{r}\""))),
+    };
+    let segments = a.segments.unwrap_or(16);
+    if !(2..=MAX_SEGMENTS).contains(&segments) {
+        return Err(inv("analysis.segments", format!("expected 2 to {MAX_SEGMENTS} segments, got {segments}")));
+    }
+    let section_points = a.section_points.unwrap_or(4);
+    if !(1..=crate::ode::quadrature::MAX_QUADRATURE).contains(&section_points) {
+        return Err(inv("analysis.section_points", format!("expected 1 to {} Gauss points per strip, got {section_points}", crate::ode::quadrature::MAX_QUADRATURE)));
+    }
+    let courant = a.courant.unwrap_or(0.7);
+    if !(courant > 0.0 && courant <= 1.0) {
+        return Err(inv("analysis.courant", format!("expected a fraction of the stability bound in (0, 1], got {courant}")));
+    }
+    let max_steps = a.max_steps.unwrap_or(10_000_000);
+    if max_steps == 0 || max_steps > u32::MAX as u64 {
+        return Err(inv("analysis.max_steps", format!("expected 1 to {} steps, got {max_steps}", u32::MAX)));
+    }
+    Ok(ImpactSettings { rise, segments, section_points, courant, max_steps })
+}
+
+/// Most rod segments.
+pub const MAX_SEGMENTS: usize = 256;

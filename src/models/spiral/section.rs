@@ -72,11 +72,15 @@ impl Section {
     }
     /// Quadrature nodes over the section: (y, y w(y) times the weight).
     pub fn nodes<T: Real>(&self) -> Vec<(T, T)> {
-        let (x, wt) = rule(POINTS);
-        let mut out = Vec::with_capacity(3 * POINTS);
+        self.nodes_with(POINTS)
+    }
+    /// The same with `points` Gauss-Legendre points per strip.
+    pub fn nodes_with<T: Real>(&self, points: usize) -> Vec<(T, T)> {
+        let (x, wt) = rule(points);
+        let mut out = Vec::with_capacity(3 * points);
         for (a, b, w) in self.strips() {
             let (mid, half) = ((a + b) / 2.0, (b - a) / 2.0);
-            for k in 0..POINTS {
+            for k in 0..points {
                 let y = mid + half * x[k];
                 out.push((T::c(y), T::c(y * w * half * wt[k])));
             }
@@ -99,6 +103,24 @@ pub fn stress<T: Real>(delta: T, c10: T, c20: T) -> (T, T) {
     let da = T::one() + T::c(3.0) * inv * inv * inv * inv;
     let dg = T::c(4.0) * c20 * d * (T::one() + inv * inv);
     (two * a * g, two * (da * g + a * dg))
+}
+
+/// The nominal stress S of [`stress`] alone (no derivative), the same arithmetic.
+pub fn stress_only<T: Real>(delta: T, c10: T, c20: T) -> T {
+    let two = T::c(2.0);
+    let inv = T::one() / (T::one() + delta);
+    let d = delta * (two + delta) * inv;
+    let g = c10 + two * c20 * d * d;
+    let a = delta * (T::c(4.0) + delta * (T::c(6.0) + delta * (T::c(4.0) + delta))) * inv * inv * inv;
+    two * a * g
+}
+
+/// Stored energy per reference volume of the Yeoh strip at lambda = 1 + `delta` (lateral
+/// stretch 1): C10 d^2 + C20 d^4 with d = lambda - 1 / lambda (dPsi/dlambda = S).
+pub fn energy<T: Real>(delta: T, c10: T, c20: T) -> T {
+    let d = delta * (T::c(2.0) + delta) / (T::one() + delta);
+    let d2 = d * d;
+    c10 * d2 + c20 * d2 * d2
 }
 
 /// M_w and dM_w/dq at unwinding q = kappa0 - kappa over `nodes` for rest curvature `k0`
