@@ -159,6 +159,36 @@ fn the_gpu_gives_the_cpu_results_through_the_command_line() {
     }
 }
 
+/// `softsweep simulate` on an impact case: the path over time, the contact, the same time to
+/// impact as the sweep's row; the static analysis has no time history.
+#[test]
+fn simulate_writes_the_trajectory_of_one_impact_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, impact_scene()).unwrap();
+    let sim = |args: &[&str]| std::process::Command::new(common::bin()).arg("simulate").arg(&path).args(args).output().unwrap();
+    let o = sim(&["--case", "12", "--samples", "300", "--out", dir.path().join("sim").to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.path().join("sim/trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "t_s,pressure_pa,tip_x,tip_y,tip_speed_m_s,contact_force_n");
+    let samples: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert!(samples.len() > 10 && samples.len() <= 601, "{} rows", samples.len());
+    assert!(samples.windows(2).all(|w| w[1][0] > w[0][0]) && samples.iter().all(|r| r[1] >= 0.0 && r[1] <= 0.5e6 * (1.0 + 1e-12)));
+    assert!(samples.iter().any(|r| r[5] > 0.0), "no contact in the samples");
+    assert!(dir.path().join("sim/trajectory.png").exists());
+    // The same case in the sweep.
+    let r = run(dir.path(), &impact_scene(), &[]);
+    assert!(r.status.success());
+    let (h, res) = rows(dir.path());
+    let t: f64 = res[12][h.iter().position(|x| x == "time_to_impact").unwrap()].parse().unwrap();
+    assert!(text.contains(&format!("time_to_impact {t:.6} s")), "{text} vs {t}");
+    let st = std::process::Command::new(common::bin()).arg("simulate").arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/seed001-spirals.toml")).output().unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("no time history"));
+}
+
 #[test]
 fn gravity_bends_the_quasi_static_spiral_one_way_or_the_other() {
     let p270 = |extra: &str| -> f64 {

@@ -52,7 +52,8 @@ enum Cmd {
     /// Find the optimum of a sweep without evaluating every case: a multi-level grid from a
     /// coarse grid down to the scene's own (fine) grid; writes refine.csv and refine.json.
     Refine(refine::Args),
-    /// Integrate one robot case and write its trajectory (time, input, V_i, P_i, q_i).
+    /// Integrate one case and write its trajectory: a robot's (time, input, V_i, P_i, q_i) or a
+    /// spiral impact's (time, pressure, tip, tip speed, contact force; trajectory.png).
     Simulate(simulate::Args),
     /// Measure the robot's speed-accuracy trade: every method, accuracy setting, precision and
     /// backend on a stratified sample of the scene against a tight reference; writes bench.csv,

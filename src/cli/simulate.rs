@@ -1,4 +1,5 @@
-//! `softsweep simulate` (robot scenes).
+//! `softsweep simulate`: one case over time (robot scenes: the cycle; spiral impact scenes: the
+//! run from pressurisation to the plate).
 
 use crate::error::{Error, SceneError};
 use crate::model::{Model, Precision};
@@ -33,8 +34,52 @@ pub struct Args {
     method: Option<String>,
 }
 
+/// A spiral impact case over time: trajectory.csv and trajectory.png.
+fn spiral(a: &Args) -> Result<(), Error> {
+    use crate::models::spiral::{trajectory, SpiralModel};
+    let mut sw = Sweep::<SpiralModel>::load(a.scene.as_deref(), "softsweep simulate")?;
+    if a.all_cycles || a.method.is_some() {
+        return Err(Error::Override { arg: "--all-cycles/--method".into(), message: "a spiral scene has no cycles and no method choice".into() });
+    }
+    if let Some(c) = a.case {
+        if c >= sw.count() {
+            return Err(Error::Override { arg: format!("--case {c}"), message: format!("the scene has {} cases", sw.count()) });
+        }
+        sw.model.scene.base = sw.model.params_at(&sw.space, c);
+    }
+    if sw.model.scene.kind != crate::models::spiral::scene::Kind::Impact {
+        return Err(Error::Unsupported(format!("softsweep simulate: {}: the static analysis has no time history (softsweep run gives its shape)", sw.env.source)));
+    }
+    sw.prepare(&super::model_options(None, None, false), &a.sets)?;
+    let p = sw.model.scene.base.clone();
+    let cases = sw.count();
+    sw.model.validate(&p).map_err(|e| {
+        let hint = if a.case.is_none() && cases > 1 { format!(" (the scene sweeps it: pick one of its {cases} cases with --case IDX)") } else { String::new() };
+        Error::Scene(SceneError::Invalid { file: sw.env.source.clone(), key: e.key, message: format!("{}{hint}", e.message) })
+    })?;
+    let case = sw.model.resolve(&p);
+    let (r, samples, at_impact) = trajectory::record(&case, a.precision, a.samples).map_err(|m| Error::Unsupported(format!("softsweep simulate: {}: {m}", sw.env.source)))?;
+    let dir = sw.out_dir(a.out.as_deref());
+    let path = trajectory::write(&dir, &sw.env.name, &case, &samples, &at_impact)?;
+    let ic = case.impact.as_ref().expect("an impact case");
+    let o = ic.outcome(&r, f64::NAN, f64::NAN);
+    let st = <SpiralModel as Model>::STATUSES[o.status];
+    println!(
+        "softsweep: {} -> status {st}, time_to_impact {:.6} s, frequency {:.4} Hz, peak_force {:.4} N, tip_speed {:.4} m/s, contact_arc {:.4}, steps {}",
+        path.display(), o.time_to_impact, o.frequency, o.peak_force, o.tip_speed, o.contact_arc, r.steps
+    );
+    Ok(())
+}
+
 /// Run the command.
 pub fn run(a: Args) -> Result<(), Error> {
+    if let Some(path) = &a.scene {
+        if let Ok(text) = std::fs::read_to_string(path) {
+            if crate::scene::model_name(&text) == "spiral" {
+                return spiral(&a);
+            }
+        }
+    }
     let mut sw = Sweep::<RobotModel>::load(a.scene.as_deref(), "softsweep simulate")?;
     if let Some(c) = a.case {
         if c >= sw.count() {

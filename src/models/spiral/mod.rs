@@ -17,6 +17,7 @@ pub mod section;
 pub mod rod;
 pub mod statics;
 pub mod scene;
+pub mod trajectory;
 
 use crate::error::{Error, SceneError};
 use crate::model::{cpu_each, CaseOutcome, Cases, Eval, Invalid, Model, ModelOptions, Objective, Precision, Sense, SummaryContext};
@@ -50,6 +51,8 @@ pub struct SpiralCase {
     pub impact: Option<ImpactCase>,
     /// Static analysis: the weight per length in the base frame (units of C10 times length).
     pub weight: (f64, f64),
+    /// C10 in Pa.
+    pub c10_pa: f64,
 }
 
 /// A resolved impact case: the rod (None: a joint's kappa0 H reaches 1) and its drive in
@@ -66,6 +69,13 @@ pub struct ImpactCase {
     pub force_unit: f64,
     /// The speed unit, m/s.
     pub speed_unit: f64,
+}
+
+impl SpiralCase {
+    /// Pa per unit of the case's pressures (C10 in Pa).
+    pub fn c10_load_pa(&self) -> f64 {
+        self.c10_pa
+    }
 }
 
 impl ImpactCase {
@@ -341,7 +351,7 @@ impl Model for SpiralModel {
         } else {
             (0.0, 0.0)
         };
-        SpiralCase { actuator, p: p.pressure * to_c10, target, c10_load: 1.0 / to_c10, nodes: s.nodes, impact, weight }
+        SpiralCase { actuator, p: p.pressure * to_c10, target, c10_load: 1.0 / to_c10, nodes: s.nodes, impact, weight, c10_pa: c10 * s.material_unit.1 }
     }
     fn eval(&self, c: &SpiralCase, precision: Precision) -> SpiralOutcome {
         fn go<T: crate::real::Real>(m: &SpiralModel, c: &SpiralCase) -> SpiralOutcome {
