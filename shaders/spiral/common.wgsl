@@ -1,7 +1,14 @@
 // Shared by the spiral kernels (shaders/spiral/impact.wgsl, static.wgsl; the kernel files
 // are concatenated after the prelude): the record accessor, the Yeoh strip's stress, the
-// probe of the driver's loop bound and the commit of a time slice. Each kernel declares `rec`
-// (its records), `outv`, `st` (the case states) and `rb` (the case's record base).
+// probe of the driver's loop bound, the commit of a time slice and the bindings: the records,
+// the outputs and the case states (each kernel's layouts REC, OUT, ST say what they hold).
+
+@group(0) @binding(0) var<storage, read> rec: array<REAL>;
+@group(0) @binding(1) var<storage, read_write> outv: array<REAL>;
+@group(0) @binding(2) var<storage, read_write> st: array<REAL>;
+
+// The case's record base.
+var<private> rb: u32;
 
 // Field f of this case's record.
 fn rc(f: u32) -> REAL {
@@ -56,4 +63,14 @@ fn commit(sb: u32, next: u32, budget: u32, status: REAL) -> bool {
     st[sb + ST_CUR] = REAL(next);
     st[sb + ST_STATUS] = status;
     return true;
+}
+
+// Whether invocation `i` has a case that is still running (its output, record and state all in
+// the buffers, its status negative); sets `rb`, this case's record base.
+fn running_case(i: u32) -> bool {
+    if (i >= arrayLength(&outv) / OUT_STRIDE || (i + 1u) * REC_STRIDE > arrayLength(&rec) || (i + 1u) * ST_STRIDE > arrayLength(&st)) {
+        return false;
+    }
+    rb = i * REC_STRIDE;
+    return st[i * ST_STRIDE + ST_STATUS] < REAL(0.0);
 }

@@ -29,9 +29,6 @@
 // Statuses: 0 ok, 1 no contact, 2 step too small, 3 non-finite, 4 invalid, 5 a single step
 // does not fit the driver's loop bound (the host refuses the result).
 
-@group(0) @binding(0) var<storage, read> rec: array<REAL>;
-@group(0) @binding(1) var<storage, read_write> outv: array<REAL>;
-@group(0) @binding(2) var<storage, read_write> st: array<REAL>;
 
 const RODNODES: u32 = SEGMENTS + 1u;
 
@@ -48,8 +45,6 @@ const FINISHED: u32 = 101u;
 const NOT_STARTED: REAL = REAL(-2.0);
 const RUNNING_ST: REAL = REAL(-1.0);
 
-// The case's record base.
-var<private> rb: u32;
 // Whether the run reached its loop (the initial checks passed).
 var<private> ran: bool;
 // Nodes, velocities, forces, positions before the step, constraint displacements.
@@ -670,17 +665,12 @@ fn store(b: u32) {
 // dispatch (a step that does not fit alone ends the case with status 5).
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let cases = arrayLength(&outv) / OUT_STRIDE;
-    if (gid.x >= cases || (gid.x + 1u) * REC_STRIDE > arrayLength(&rec) || (gid.x + 1u) * ST_STRIDE > arrayLength(&st)) {
+    if (!running_case(gid.x)) {
         return;
     }
-    rb = gid.x * REC_STRIDE;
     let sb = gid.x * ST_STRIDE;
     let o = gid.x * OUT_STRIDE;
     let status = st[sb + ST_STATUS];
-    if (status >= REAL(0.0)) {
-        return;
-    }
     let cur = u32(st[sb + ST_CUR]);
     let budget = u32(st[sb + ST_BUDGET]);
     var code = RUNNING;

@@ -22,9 +22,6 @@
 // Statuses: 0 ok, 1 too curved, 2 no solution, 3 not reached, 4 no target asked, 5 a single
 // node's root does not fit the driver's loop bound.
 
-@group(0) @binding(0) var<storage, read> rec: array<REAL>;
-@group(0) @binding(1) var<storage, read_write> outv: array<REAL>;
-@group(0) @binding(2) var<storage, read_write> st: array<REAL>;
 
 const ST_OK: u32 = 0u;
 const ST_TOO_CURVED: u32 = 1u;
@@ -40,8 +37,6 @@ const PH_UPPER: u32 = 1u;
 const PH_SEARCH: u32 = 2u;
 const PH_DONE: u32 = 3u;
 
-// The case's record base.
-var<private> rb: u32;
 // The slot's state (SL): phase, the node of the shape under way and its running sums
 // (Simpson of q, psi, Simpson of cos psi and sin psi, the previous node's curvature), the
 // Illinois state (bracket [a, b], f there, the side last moved, evaluations, the point c),
@@ -409,16 +404,11 @@ fn store(b: u32) {
 // shows no loop was cut; else halve the budget and retry from the same slot.
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let cases = arrayLength(&outv) / OUT_STRIDE;
-    if (gid.x >= cases || (gid.x + 1u) * REC_STRIDE > arrayLength(&rec) || (gid.x + 1u) * ST_STRIDE > arrayLength(&st)) {
+    if (!running_case(gid.x)) {
         return;
     }
-    rb = gid.x * REC_STRIDE;
     let sb = gid.x * ST_STRIDE;
     let o = gid.x * OUT_STRIDE;
-    if (st[sb + ST_STATUS] >= REAL(0.0)) {
-        return;
-    }
     let cur = u32(st[sb + ST_CUR]);
     let budget = u32(st[sb + ST_BUDGET]);
     load(sb + ST_SLOTS + cur * SL_STRIDE);

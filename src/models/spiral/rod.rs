@@ -139,6 +139,17 @@ pub struct Plate {
     pub thickness: f64,
 }
 
+impl Plate {
+    /// The (negative) signed distance of a point inside the plate, None outside.
+    pub fn depth(&self, x: [f64; 2]) -> Option<f64> {
+        Slab { p: [self.point.0, self.point.1], n: [self.normal.0, self.normal.1], k: self.stiffness, half_width: self.half_width, thickness: self.thickness }.depth(&x)
+    }
+    /// The total contact force on the nodes `x` of `rod` (node 0 is the clamp).
+    pub fn force(&self, rod: &Rod, x: &[[f64; 2]]) -> f64 {
+        x.iter().enumerate().skip(1).filter_map(|(i, &xi)| self.depth(xi).map(|s| -self.stiffness * rod.contact_length(i) * s)).sum()
+    }
+}
+
 /// A discrete spiral rod (consistent units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rod {
@@ -277,6 +288,15 @@ impl Rod {
         }
     }
 
+    /// The rod length a node's contact spring stands for: h, the tip h / 2.
+    pub fn contact_length(&self, i: usize) -> f64 {
+        if i == self.segments {
+            0.5 * self.h
+        } else {
+            self.h
+        }
+    }
+
     /// The rest nodes.
     pub fn rest_nodes(&self) -> Vec<[f64; 2]> {
         let mut x = vec![[0.0, 0.0]; self.segments + 1];
@@ -308,11 +328,8 @@ impl Rod {
         for i in 1..=n {
             let m = self.mass(i);
             e += 0.5 * m * (v[i][0] * v[i][0] + v[i][1] * v[i][1]) - m * (drive.gravity.0 * x[i][0] + drive.gravity.1 * x[i][1]);
-            if let Some(pl) = drive.plate {
-                let sl = Slab { p: [pl.point.0, pl.point.1], n: [pl.normal.0, pl.normal.1], k: pl.stiffness, half_width: pl.half_width, thickness: pl.thickness };
-                if let Some(s) = sl.depth(&x[i]) {
-                    e += 0.5 * pl.stiffness * m / self.mu * s * s;
-                }
+            if let Some(s) = drive.plate.and_then(|pl| pl.depth(x[i])) {
+                e += 0.5 * drive.plate.map_or(0.0, |pl| pl.stiffness) * self.contact_length(i) * s * s;
             }
         }
         for i in 0..n {

@@ -2,8 +2,8 @@
 //! speed and the contact force sampled along the run, written as trajectory.csv with a figure of
 //! the path and the plate (trajectory.png), the seed's Fig. 8.
 
-use super::rod::{simulate, Impact, Rod};
-use super::{ImpactCase, SpiralCase};
+use super::rod::{simulate, Impact};
+use super::SpiralCase;
 use crate::error::Error;
 use crate::model::Precision;
 use crate::output::atomic::write_atomic;
@@ -25,22 +25,6 @@ pub struct Sample {
     pub force: f64,
 }
 
-/// The total contact force of the nodes `x` inside the plate (f64), in force units of the case.
-pub fn contact_force(rod: &Rod, ic: &ImpactCase, x: &[[f64; 2]]) -> f64 {
-    let Some(p) = ic.drive.plate else { return 0.0 };
-    let n = rod.segments;
-    let mut f = 0.0;
-    for (i, xi) in x.iter().enumerate().skip(1) {
-        let (dx, dy) = (xi[0] - p.point.0, xi[1] - p.point.1);
-        let s = dx * p.normal.0 + dy * p.normal.1;
-        let u = -dx * p.normal.1 + dy * p.normal.0;
-        if s < 0.0 && s > -p.thickness && u.abs() <= p.half_width {
-            f -= p.stiffness * s * if i == n { 0.5 * rod.h } else { rod.h };
-        }
-    }
-    f
-}
-
 /// A recorded run: its result, the samples and the rod's nodes at the first contact (at rest if
 /// none).
 pub type Recording = (Impact, Vec<Sample>, Vec<[f64; 2]>);
@@ -56,7 +40,7 @@ pub fn record(case: &SpiralCase, precision: Precision, samples: usize) -> Result
     let mut hit = false;
     let pa = case.c10_load_pa();
     let mut obs = |t: f64, p: f64, x: &[[f64; 2]], v: &[[f64; 2]]| {
-        let force = contact_force(rod, ic, x) * ic.force_unit;
+        let force = ic.drive.plate.map_or(0.0, |pl| pl.force(rod, x)) * ic.force_unit;
         if force > 0.0 && !hit {
             hit = true;
             at_impact = x.to_vec();
