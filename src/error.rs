@@ -94,4 +94,25 @@ pub enum Error {
         /// Why.
         message: String,
     },
+    /// The run was stopped by a signal (Ctrl-C, SIGTERM) before every case finished.
+    #[error("interrupted: {done} of {planned} cases finished and kept in {}; running cases were stopped and count as not done. Continue with the same command and --resume", dir.display())]
+    Interrupted {
+        /// The run's folder.
+        dir: PathBuf,
+        /// Cases finished (resumed ones included).
+        done: usize,
+        /// Cases of the run (or shard).
+        planned: usize,
+    },
+}
+
+impl Error {
+    /// The process exit status for this error: 130 (as a shell reports SIGINT) for an
+    /// interrupted run, 2 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Interrupted { .. } => 130,
+            _ => 2,
+        }
+    }
 }

@@ -14,6 +14,7 @@
 pub mod real;
 pub mod rng;
 pub mod error;
+pub mod interrupt;
 pub mod ode;
 pub mod output;
 pub mod gpu;

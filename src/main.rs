@@ -3,6 +3,6 @@
 fn main() {
     if let Err(e) = softsweep::cli::main() {
         eprintln!("softsweep: error: {e}");
-        std::process::exit(2);
+        std::process::exit(e.exit_code());
     }
 }

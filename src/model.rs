@@ -211,6 +211,15 @@ pub struct SummaryContext<'a> {
     pub options: &'a ModelOptions,
 }
 
+/// What a run tells a model before it evaluates cases ([`Model::begin`]).
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// The run's output folder (`--out`), created.
+    pub dir: std::path::PathBuf,
+    /// The run identity (SHA-256, hex).
+    pub identity: String,
+}
+
 /// A physical model of the sweep engine.
 pub trait Model: Sized + Send + Sync + 'static {
     /// `model = "..."` in a scene file.
@@ -317,6 +326,25 @@ pub trait Model: Sized + Send + Sync + 'static {
     fn invalid(&self, why: &Invalid) -> Self::Outcome;
     /// Whether an outcome is an evaluation failure (the failure policy applies to it).
     fn failed(&self, o: &Self::Outcome) -> bool;
+    /// Cases per chunk this scene asks for by default (None: the backend's). An expensive
+    /// model asks for one, so that a killed run loses only the cases that were running.
+    fn default_chunk(&self) -> Option<usize> {
+        None
+    }
+    /// How many chunks are evaluated at once (default 1: one chunk uses every core itself).
+    /// A model whose cases are external programs evaluates one chunk per job.
+    fn concurrent_chunks(&self) -> usize {
+        1
+    }
+    /// Called once by `softsweep run` before any case is evaluated.
+    fn begin(&self, _run: &RunInfo) -> Result<(), Error> {
+        Ok(())
+    }
+    /// Whether the failure policy's `retry` evaluates a failed case again as it ran (an
+    /// external program's failure may be transient) rather than on the CPU in f64.
+    fn retry_as_run(&self) -> bool {
+        false
+    }
     /// Whether this scene can run on the GPU (Err: why not).
     fn gpu_support(&self) -> Result<(), String> {
         Err(format!("the {} model has no GPU kernel", Self::NAME))
@@ -358,10 +386,10 @@ pub trait Model: Sized + Send + Sync + 'static {
     /// The cells of those columns for case `idx`.
     fn row(&self, space: &Space<Self::Key>, idx: usize, o: &Self::Outcome, out: &mut Vec<Cell>);
     /// Metrics (heatmaps, refine objectives): names of results columns.
-    fn metrics(&self) -> &'static [&'static str];
+    fn metrics(&self) -> Vec<String>;
     /// Whether `name` is a metric this scene has (Err: why not).
     fn check_metric(&self, name: &str) -> Result<(), String> {
-        if self.metrics().contains(&name) {
+        if self.metrics().iter().any(|m| m == name) {
             Ok(())
         } else {
             Err(format!("unknown metric `{name}`; expected one of {}", self.metrics().join(", ")))

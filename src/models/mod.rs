@@ -2,6 +2,7 @@
 //! `model = "..."` to a type implementing [`crate::model::Model`]. Adding a model is a folder
 //! here and one line in [`with_model`] (and its name in [`NAMES`]).
 
+pub mod command;
 pub mod free;
 pub mod robot;
 pub mod spiral;
@@ -11,7 +12,7 @@ use crate::error::{Error, SceneError};
 use crate::model::Model;
 
 /// The models a scene may name.
-pub const NAMES: &[&str] = &["robot", "free", "tube", "spiral"];
+pub const NAMES: &[&str] = &["robot", "free", "tube", "spiral", "command"];
 
 /// Something done with a scene of any model (the engine is generic over the model).
 pub trait Visit {
@@ -28,6 +29,7 @@ pub fn with_model<V: Visit>(name: &str, file: &str, v: V) -> Result<V::Out, Erro
         "free" => v.visit::<free::FreeModel>(),
         "tube" => v.visit::<tube::TubeModel>(),
         "spiral" => v.visit::<spiral::SpiralModel>(),
+        "command" => v.visit::<command::CommandModel>(),
         other => Err(Error::Scene(SceneError::Invalid { file: file.into(), key: "model".into(), message: format!("unknown model \"{other}\"; expected one of {}", NAMES.join(", ")) })),
     }
 }

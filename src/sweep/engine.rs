@@ -137,10 +137,13 @@ pub struct RunReport {
     pub note: Option<String>,
 }
 
-/// Default chunk size: the backend's; 4 times that when a scene writes no rows (its chunk
-/// files hold only aggregates, so fewer files are published for the same memory).
+/// Default chunk size: the model's where it asks for one (the command model: 1), else the
+/// backend's; 4 times that when a scene writes no rows (its chunk files hold only aggregates,
+/// so fewer files are published for the same memory).
 fn default_chunk<M: Model>(sw: &Sweep<M>, backend: &Backend) -> usize {
-    if sw.env.output.results {
+    if let Some(c) = sw.model.default_chunk() {
+        c
+    } else if sw.env.output.results {
         backend.default_chunk()
     } else {
         backend.default_chunk() * 4
@@ -171,7 +174,8 @@ fn apply_policy<M: Model>(sw: &Sweep<M>, policy: FailurePolicy, first: usize, ou
             let again = sw.model.evaluate(&sw.space, Cases::List(&idx), &Eval::cpu_f64())?;
             for (&k, mut r) in failed.iter().zip(again) {
                 let o = &outs[k];
-                r.add_note(&format!("retried on the CPU in f64 after {}: {}", M::STATUSES[o.status()], o.message()));
+                let how = if sw.model.retry_as_run() { "run again" } else { "retried on the CPU in f64" };
+                r.add_note(&format!("{how} after {}: {}", M::STATUSES[o.status()], o.message()));
                 outs[k] = r;
             }
             Ok(failed.len() as u64)
@@ -214,6 +218,59 @@ fn prepare_chunks(dir: &Path, ident: &str, resume: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// A chunk's result on its way to the run's totals.
+enum Slot<M: Model> {
+    /// Finished by an earlier run: its aggregates.
+    Resumed(Partial<M::Tally>),
+    /// Evaluated now: its range, aggregates and outcomes.
+    Fresh(std::ops::Range<usize>, Partial<M::Tally>, Vec<M::Outcome>),
+}
+
+/// A chunk evaluated: its aggregates and outcomes.
+type Evaluated<M> = (Partial<<M as Model>::Tally>, Vec<<M as Model>::Outcome>);
+
+/// What evaluating one chunk needs (shared by the workers of a concurrent run).
+struct ChunkRun<'a, M: Model> {
+    sw: &'a Sweep<M>,
+    backend: &'a Backend,
+    policy: FailurePolicy,
+    ident: &'a str,
+    dir: &'a Path,
+    n: usize,
+    can_retry: bool,
+}
+
+impl<M: Model> ChunkRun<'_, M> {
+    /// Evaluate the cases `r`, apply the failure policy and publish the chunk file; its
+    /// aggregates and outcomes.
+    fn evaluate(&self, r: &std::ops::Range<usize>, report: &(dyn Fn(usize) + Sync)) -> Result<Evaluated<M>, Error> {
+        let sw = self.sw;
+        let t = std::time::Instant::now();
+        let mut outs = sw.model.evaluate(&sw.space, Cases::Range(r.clone()), &self.backend.eval(report))?;
+        let retried = apply_policy(sw, self.policy, r.start, &mut outs, self.can_retry)?;
+        let elapsed = t.elapsed().as_secs_f64();
+        let rows: Vec<Vec<crate::output::table::Cell>> = if sw.env.output.results { outs.iter().enumerate().map(|(j, o)| sw.row(r.start + j, o)).collect() } else { vec![] };
+        let row_of = |case: usize| if rows.is_empty() { sw.row(case, &outs[case - r.start]) } else { rows[case - r.start].clone() };
+        let mut part = Partial::of(sw, r.start, &outs, elapsed, &row_of);
+        part.retried = retried;
+        let header = chunk::ChunkHeader {
+            format: chunk::FORMAT.into(),
+            identity: self.ident.to_string(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            model: M::NAME.into(),
+            scene: sw.env.source.clone(),
+            first: r.start,
+            count: r.len(),
+            total: self.n,
+            rows: sw.env.output.results,
+            sha256: String::new(),
+        };
+        let text: Vec<Vec<String>> = rows.iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
+        chunk::write(&chunk::path(self.dir, r.start), &header, &text, &part)?;
+        Ok((part, outs))
+    }
+}
+
 /// `softsweep run`: evaluate the cases of a sweep (or one shard) into `opt.out`, then (unless
 /// sharded) write its outputs.
 pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Result<RunReport, Error> {
@@ -246,6 +303,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     }
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
     prepare_chunks(&dir, &ident, opt.resume)?;
+    sw.model.begin(&crate::model::RunInfo { dir: dir.clone(), identity: ident.clone() })?;
     let plan = chunks(n, chunk_size, shard);
     let progress = Progress::new(planned as u64, opt.quiet);
     let obj = sw.model.objective();
@@ -253,51 +311,126 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
     let mut total: Partial<M::Tally> = Partial::default();
     let mut views = Views::of(sw, None);
     let mut fed = vec![];
-    let can_retry = backend.gpu.is_some() || backend.precision != Precision::F64;
+    let can_retry = backend.gpu.is_some() || backend.precision != Precision::F64 || sw.model.retry_as_run();
+    let cx = ChunkRun { sw, backend, policy, ident: &ident, dir: &dir, n, can_retry };
+    // The chunks a previous run of this identity finished (their aggregates), by plan index.
+    let resumed: Vec<Option<Partial<M::Tally>>> = plan
+        .iter()
+        .map(|r| {
+            let path = chunk::path(&dir, r.start);
+            if !(opt.resume && path.exists()) {
+                return None;
+            }
+            match chunk::read::<M::Tally>(&path, &mut |_| Ok(())) {
+                Ok((h, p)) if h.identity == ident && h.first == r.start && h.count == r.len() => Some(p),
+                _ => None,
+            }
+        })
+        .collect();
     let mut done = 0usize;
     let mut evaluated = 0usize;
-    for r in &plan {
-        let path = chunk::path(&dir, r.start);
-        if opt.resume && path.exists() {
-            if let Ok((h, p)) = chunk::read::<M::Tally>(&path, &mut |_| Ok(())) {
-                if h.identity == ident && h.first == r.start && h.count == r.len() {
-                    total.merge::<M>(&p, obj.sense, k);
-                    done += r.len();
-                    progress.update(done as u64);
-                    continue;
-                }
+    // Chunks are absorbed in plan order, so totals do not depend on which worker finished first.
+    let mut absorb = |slot: Slot<M>| {
+        match slot {
+            Slot::Resumed(p) => total.merge::<M>(&p, obj.sense, k),
+            Slot::Fresh(r, p, outs) => {
+                views.feed(sw, r.start, &outs);
+                fed.push(r.clone());
+                total.merge::<M>(&p, obj.sense, k);
+                evaluated += r.len();
             }
         }
-        let t = std::time::Instant::now();
-        let base = done;
-        let report = |d: usize| progress.update((base + d) as u64);
-        let mut outs = sw.model.evaluate(&sw.space, Cases::Range(r.clone()), &backend.eval(&report))?;
-        let retried = apply_policy(sw, policy, r.start, &mut outs, can_retry)?;
-        let elapsed = t.elapsed().as_secs_f64();
-        let rows: Vec<Vec<crate::output::table::Cell>> = if sw.env.output.results { outs.iter().enumerate().map(|(j, o)| sw.row(r.start + j, o)).collect() } else { vec![] };
-        let row_of = |case: usize| if rows.is_empty() { sw.row(case, &outs[case - r.start]) } else { rows[case - r.start].clone() };
-        let mut part = Partial::of(sw, r.start, &outs, elapsed, &row_of);
-        part.retried = retried;
-        views.feed(sw, r.start, &outs);
-        fed.push(r.clone());
-        let header = chunk::ChunkHeader {
-            format: chunk::FORMAT.into(),
-            identity: ident.clone(),
-            version: env!("CARGO_PKG_VERSION").into(),
-            model: M::NAME.into(),
-            scene: sw.env.source.clone(),
-            first: r.start,
-            count: r.len(),
-            total: n,
-            rows: sw.env.output.results,
-            sha256: String::new(),
-        };
-        let text: Vec<Vec<String>> = rows.iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
-        chunk::write(&path, &header, &text, &part)?;
-        total.merge::<M>(&part, obj.sense, k);
-        done += r.len();
-        evaluated += r.len();
+    };
+    let interrupted = |done: usize| Error::Interrupted { dir: dir.clone(), done, planned };
+    let workers = sw.model.concurrent_chunks().max(1);
+    if workers == 1 {
+        for (r, res) in plan.iter().zip(resumed) {
+            if let Some(p) = res {
+                absorb(Slot::Resumed(p));
+                done += r.len();
+                progress.update(done as u64);
+                continue;
+            }
+            if crate::interrupt::requested() {
+                return Err(interrupted(done));
+            }
+            let base = done;
+            let report = |d: usize| progress.update((base + d) as u64);
+            let (p, outs) = cx.evaluate(r, &report).map_err(|e| if crate::interrupt::requested() { interrupted(done) } else { e })?;
+            absorb(Slot::Fresh(r.clone(), p, outs));
+            done += r.len();
+            progress.update(done as u64);
+        }
+    } else {
+        // One chunk per worker at a time (the command model: one case per chunk, one job per
+        // worker); each worker publishes its chunk itself, the main thread absorbs them in order.
+        let mut ready: std::collections::BTreeMap<usize, Slot<M>> = std::collections::BTreeMap::new();
+        let mut queue = std::collections::VecDeque::new();
+        for (i, res) in resumed.into_iter().enumerate() {
+            match res {
+                Some(p) => {
+                    done += plan[i].len();
+                    ready.insert(i, Slot::Resumed(p));
+                }
+                None => queue.push_back(i),
+            }
+        }
         progress.update(done as u64);
+        let queue = std::sync::Mutex::new(queue);
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let mut first_error: Option<(usize, Error)> = None;
+        let mut next = 0usize;
+        std::thread::scope(|s| {
+            let (tx, rx) = std::sync::mpsc::channel::<(usize, Result<Evaluated<M>, Error>)>();
+            for _ in 0..workers.min(plan.len()) {
+                let tx = tx.clone();
+                let (queue, stop, cx, plan) = (&queue, &stop, &cx, &plan);
+                s.spawn(move || loop {
+                    if stop.load(std::sync::atomic::Ordering::SeqCst) || crate::interrupt::requested() {
+                        break;
+                    }
+                    let Some(i) = queue.lock().ok().and_then(|mut q| q.pop_front()) else { break };
+                    let res = cx.evaluate(&plan[i], &|_| {});
+                    if res.is_err() {
+                        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                    }
+                    if tx.send((i, res)).is_err() {
+                        break;
+                    }
+                });
+            }
+            drop(tx);
+            for (i, res) in rx {
+                match res {
+                    Ok((p, outs)) => {
+                        done += plan[i].len();
+                        progress.update(done as u64);
+                        ready.insert(i, Slot::Fresh(plan[i].clone(), p, outs));
+                    }
+                    Err(e) => {
+                        if first_error.as_ref().is_none_or(|(j, _)| i < *j) {
+                            first_error = Some((i, e));
+                        }
+                    }
+                }
+                while let Some(slot) = ready.remove(&next) {
+                    absorb(slot);
+                    next += 1;
+                }
+            }
+        });
+        if crate::interrupt::requested() {
+            return Err(interrupted(done));
+        }
+        if let Some((_, e)) = first_error {
+            return Err(e);
+        }
+        // Chunks resumed after the last one evaluated (or every chunk, when all were resumed).
+        while let Some(slot) = ready.remove(&next) {
+            absorb(slot);
+            next += 1;
+        }
+        debug_assert!(ready.is_empty() && next == plan.len());
     }
     progress.finish();
     let threads = rayon::current_num_threads();

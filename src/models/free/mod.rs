@@ -233,8 +233,8 @@ impl Model for FreeModel {
         out.push(Cell::Str(o.status.as_str()));
         out.extend([o.lambda1, o.lambda2, o.twist, o.rho, o.helix_radius, o.helix_angle, o.lambda_x, o.cost].map(Cell::Float));
     }
-    fn metrics(&self) -> &'static [&'static str] {
-        FREE_METRICS
+    fn metrics(&self) -> Vec<String> {
+        FREE_METRICS.iter().map(|m| m.to_string()).collect()
     }
     fn metric(&self, o: &FreeOutcome, name: &str) -> f64 {
         match name {

@@ -220,8 +220,8 @@ impl Model for RobotModel {
         let p = self.params_at(space, idx);
         columns::row(&space.swept_values(idx), &p, o, &self.output, out)
     }
-    fn metrics(&self) -> &'static [&'static str] {
-        METRICS
+    fn metrics(&self) -> Vec<String> {
+        METRICS.iter().map(|m| m.to_string()).collect()
     }
     fn check_metric(&self, name: &str) -> Result<(), String> {
         if !METRICS.contains(&name) {

@@ -466,7 +466,7 @@ impl Model for SpiralModel {
         let mut h: Vec<Column> = space.swept().iter().map(|(name, _)| Column::new(*name, ColKind::Float, true)).collect();
         h.push(Column::new("centreline", ColKind::Text, true));
         h.push(Column::new("status", ColKind::Text, true));
-        h.extend(self.metrics().iter().map(|c| Column::new(*c, ColKind::Float, true)));
+        h.extend(self.metrics().into_iter().map(|c| Column::new(c, ColKind::Float, true)));
         h
     }
     fn row(&self, space: &Space<SpiralKey>, idx: usize, o: &SpiralOutcome, out: &mut Vec<Cell>) {
@@ -482,12 +482,9 @@ impl Model for SpiralModel {
             out.extend([Cell::Float(o.unwinding), Cell::Float(o.tip.0), Cell::Float(o.tip.1), opt(o.rest_turning), opt(o.pressure_to_target), opt(o.curvature_margin)]);
         }
     }
-    fn metrics(&self) -> &'static [&'static str] {
-        if self.scene.kind == Kind::Impact {
-            IMPACT_METRICS
-        } else {
-            SPIRAL_METRICS
-        }
+    fn metrics(&self) -> Vec<String> {
+        let m = if self.scene.kind == Kind::Impact { IMPACT_METRICS } else { SPIRAL_METRICS };
+        m.iter().map(|m| m.to_string()).collect()
     }
     fn metric(&self, o: &SpiralOutcome, name: &str) -> f64 {
         match name {

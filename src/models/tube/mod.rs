@@ -405,8 +405,8 @@ impl Model for TubeModel {
         out.push(Cell::Float(o.residual));
         out.push(Cell::Int(o.iterations as i64));
     }
-    fn metrics(&self) -> &'static [&'static str] {
-        TUBE_METRICS
+    fn metrics(&self) -> Vec<String> {
+        TUBE_METRICS.iter().map(|m| m.to_string()).collect()
     }
     fn metric(&self, o: &TubeOutcome, name: &str) -> f64 {
         match name {
