@@ -120,9 +120,10 @@ fn the_slurm_recipe_of_docs_cluster_md_merges_to_a_single_run() {
         let mut merge = cluster.cmd("sbatch", &d);
         merge.args(["--parsable", "--wait", &format!("--dependency=afterok:{job}"), "--wrap", "softsweep merge parts/* --out merged"]);
         run_ok(merge, &d, &format!("{name}: the merge job"));
-        // Every output file but summary.json (its timing fields differ) is the same.
+        // Every output file but summary.json (its timing fields differ) and report.html (it
+        // names the command that made it, run or merge, and its times) is the same.
         let files = |dir: &str| -> Vec<String> {
-            let mut v: Vec<String> = std::fs::read_dir(d.join(dir)).unwrap().filter_map(|e| e.ok()).filter(|e| e.path().is_file()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n != "summary.json").collect();
+            let mut v: Vec<String> = std::fs::read_dir(d.join(dir)).unwrap().filter_map(|e| e.ok()).filter(|e| e.path().is_file()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n != "summary.json" && n != "report.html").collect();
             v.sort();
             v
         };

@@ -349,7 +349,8 @@ fn outputs(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>>
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        if p.is_dir() || name == "part.json" || name.ends_with(".png") {
+        // report.html names the command that made it (run or merge) and its times.
+        if p.is_dir() || name == "part.json" || name.ends_with(".png") || name == "report.html" {
             continue;
         }
         let mut bytes = std::fs::read(&p).unwrap();

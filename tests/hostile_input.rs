@@ -378,6 +378,7 @@ fn item12_errors_name_what_actually_failed() {
         gpu_kernel_s: None,
         t0: std::time::Instant::now(),
         merging: false,
+        format: softsweep::scene::TableFormat::Csv,
     };
     let e = softsweep::sweep::finalize::finalize(&sw_b, &fin, None, &run_dir, &softsweep::sweep::finalize::CellSource::Rows).unwrap_err().to_string();
     assert!(e.contains("two softsweep runs") && !e.contains("merge"), "{e}");

@@ -53,6 +53,10 @@ fn merge_into(parts: &[String], out: &Path) {
 fn same_outputs(a: &Path, b: &Path) {
     assert_eq!(files(a), files(b));
     for f in files(a) {
+        // report.html names the command that made it (the run or the merge) and its times.
+        if f == "report.html" {
+            continue;
+        }
         let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
         if f == "summary.json" {
             let strip = |t: &[u8]| {

@@ -11,11 +11,14 @@ pub struct Args {
     /// Output folder (default: out/<scene name>/).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Results table: csv, parquet or both (default: the scene's output.format).
+    #[arg(long, value_enum)]
+    format: Option<crate::scene::TableFormat>,
 }
 
 /// Run the command.
 pub fn run(a: Args) -> Result<(), Error> {
-    let rep = crate::sweep::merge(&a.parts, a.out.as_deref())?;
+    let rep = crate::sweep::merge(&a.parts, a.out.as_deref(), a.format)?;
     let s = &rep.summary;
     println!("softsweep merge: {} parts, {} cases -> {}", a.parts.len(), s["cases"], rep.dir.display());
     println!("status: {}", s["status_counts"]);

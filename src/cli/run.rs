@@ -42,6 +42,10 @@ pub struct Args {
     /// Keep the chunk files after the outputs are written.
     #[arg(long)]
     keep_chunks: bool,
+    /// Results table: csv, parquet (typed columns, a row group per chunk) or both (default:
+    /// the scene's output.format, else csv).
+    #[arg(long, value_enum)]
+    format: Option<crate::scene::TableFormat>,
     /// Start a run that is estimated (from a timed sample of its cases) to take more than an
     /// hour; without it such a run is refused with the estimate.
     #[arg(long)]
@@ -58,7 +62,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         sets: a.sets,
         backend: a.engine.backend,
         precision: a.engine.precision,
-        run: RunOptions { out: a.out, chunk: a.chunk, resume: a.resume, shard: a.shard, on_failure: a.on_failure, keep_chunks: a.keep_chunks, quiet: a.quiet, yes: a.yes },
+        run: RunOptions { out: a.out, chunk: a.chunk, resume: a.resume, shard: a.shard, on_failure: a.on_failure, keep_chunks: a.keep_chunks, format: a.format, quiet: a.quiet, yes: a.yes },
     };
     let rep = run_path(a.scene.as_deref(), &job)?;
     if let (Some(n), false) = (&rep.note, a.quiet) {

@@ -5,7 +5,9 @@
 
 pub mod atomic;
 pub mod heatmap;
+pub mod parquet;
 pub mod plot;
+pub mod report;
 pub mod table;
 
 /// Format a number for CSV: shortest round-trip text, exponent form for very small or large

@@ -128,6 +128,38 @@ pub fn check_slices(slices: &[SliceSpec], axes: &[&str]) -> Result<(), (String, 
     Ok(())
 }
 
+/// How the results table is written (`[output] format`, `--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum TableFormat {
+    /// results.csv (the default).
+    #[default]
+    Csv,
+    /// results.parquet (typed columns, a row group per chunk).
+    Parquet,
+    /// Both.
+    Both,
+}
+
+impl TableFormat {
+    /// Whether results.csv is written.
+    pub fn csv(&self) -> bool {
+        *self != TableFormat::Parquet
+    }
+    /// Whether results.parquet is written.
+    pub fn parquet(&self) -> bool {
+        *self != TableFormat::Csv
+    }
+    /// Name as in scenes.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            TableFormat::Csv => "csv",
+            TableFormat::Parquet => "parquet",
+            TableFormat::Both => "both",
+        }
+    }
+}
+
 /// Which 2-D views a model draws when the scene names no slice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DefaultView {
@@ -156,6 +188,10 @@ pub struct OutputCommon {
     pub default_view: DefaultView,
     /// Write each slice's cases as a tidy table `slice-<rows>-<columns>.csv`.
     pub slice_tables: bool,
+    /// results.csv, results.parquet or both (not part of the run identity: the chunks are the
+    /// same whatever the table's format).
+    #[serde(skip)]
+    pub format: TableFormat,
 }
 
 /// `[load]` of the continuum models (tube, spiral): a gauge pressure and its unit.
@@ -183,6 +219,8 @@ pub struct CaseOutputSpec {
     /// 2-D slices.
     #[serde(default)]
     pub slices: Vec<SliceSpec>,
+    /// "csv" (default), "parquet" or "both".
+    pub format: Option<TableFormat>,
 }
 
 impl CaseOutputSpec {
@@ -196,6 +234,7 @@ impl CaseOutputSpec {
             slices: self.slices.clone(),
             default_view: DefaultView::FirstTwoAtBest,
             slice_tables: true,
+            format: self.format.unwrap_or_default(),
         }
     }
 }

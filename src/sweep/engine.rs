@@ -36,6 +36,8 @@ pub struct RunOptions {
     pub on_failure: Option<FailurePolicy>,
     /// Keep the chunk files after the outputs are written.
     pub keep_chunks: bool,
+    /// The results table's format (default: the scene's output.format).
+    pub format: Option<crate::scene::TableFormat>,
     /// No progress output.
     pub quiet: bool,
     /// Start a run estimated to take longer than [`CONFIRM_S`] (a `--resume` is not estimated
@@ -147,6 +149,16 @@ fn default_chunk<M: Model>(sw: &Sweep<M>, backend: &Backend) -> usize {
         backend.default_chunk()
     } else {
         backend.default_chunk() * 4
+    }
+}
+
+/// The results table's format: `--format`, else the scene's; a design's run always writes
+/// results.csv too (`rsm` and `sobol` read it; a design's runs are few).
+fn table_format<M: Model>(sw: &Sweep<M>, given: Option<crate::scene::TableFormat>) -> crate::scene::TableFormat {
+    use crate::scene::TableFormat;
+    match given.unwrap_or(sw.env.output.format) {
+        TableFormat::Parquet if sw.space.design.is_some() => TableFormat::Both,
+        f => f,
     }
 }
 
@@ -471,6 +483,7 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
         gpu_kernel_s: backend.kernel_seconds(),
         t0,
         merging: false,
+        format: table_format(sw, opt.format),
     };
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(backend) };
     let summary = finalize(sw, &fin, Some((total, views, fed)), &dir, &source)?;
@@ -484,16 +497,17 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
 /// `softsweep merge`: combine the parts of a sharded run (folders written by `run --shard`)
 /// into the outputs of one run, after checking that they are parts of one run and cover every
 /// case exactly once.
-pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<RunReport, Error> {
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>, format: Option<crate::scene::TableFormat>) -> Result<RunReport, Error> {
     struct Go<'a> {
         dirs: &'a [PathBuf],
         parts: Vec<Part>,
         out: Option<&'a Path>,
+        format: Option<crate::scene::TableFormat>,
     }
     impl crate::models::Visit for Go<'_> {
         type Out = RunReport;
         fn visit<M: Model>(self) -> Result<RunReport, Error> {
-            merge_as::<M>(self.dirs, &self.parts, self.out)
+            merge_as::<M>(self.dirs, &self.parts, self.out, self.format)
         }
     }
     if dirs.is_empty() {
@@ -513,10 +527,10 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<RunReport, Error> {
         }
     }
     let name = crate::scene::model_name(&p0.scene_text);
-    crate::models::with_model(&name, &p0.scene, Go { dirs, parts: parts.clone(), out })
+    crate::models::with_model(&name, &p0.scene, Go { dirs, parts: parts.clone(), out, format })
 }
 
-fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>) -> Result<RunReport, Error> {
+fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>, format: Option<crate::scene::TableFormat>) -> Result<RunReport, Error> {
     let t0 = std::time::Instant::now();
     let p0 = &parts[0];
     let mut sw = Sweep::<M>::parse(&p0.scene_text, &p0.scene, &p0.stem)?;
@@ -539,6 +553,7 @@ fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>) -> R
         gpu_kernel_s: None,
         t0,
         merging: true,
+        format: table_format(&sw, format),
     };
     let cpu = Backend::cpu(p0.precision);
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(&cpu) };

@@ -46,6 +46,8 @@ pub struct Finish {
     /// Whether this is `softsweep merge` (else a run finishing its own chunks): the wording
     /// of errors.
     pub merging: bool,
+    /// How the results table is written.
+    pub format: crate::scene::TableFormat,
 }
 
 /// Where heatmap cells not fed from outcomes come from.
@@ -177,7 +179,7 @@ pub fn finalize<M: Model>(
 /// The output files a run of this tool writes into its folder (by name; summary.json last).
 fn is_output_name(name: &str) -> bool {
     let csv_png = |stem: &str| name.starts_with(stem) && (name.ends_with(".csv") || name.ends_with(".png"));
-    matches!(name, "results.csv" | "best.csv") || csv_png("heatmap-") || (name.starts_with("slice-") && name.ends_with(".csv"))
+    matches!(name, "results.csv" | "results.parquet" | "best.csv" | "report.html") || csv_png("heatmap-") || (name.starts_with("slice-") && name.ends_with(".csv"))
 }
 
 /// Retire a finished run in `out` before the first file of a new one is published:
@@ -225,35 +227,75 @@ fn publish<M: Model>(
     // results.csv: the chunks' rows in case order (and their footers, for a merge).
     let mut merged: Partial<M::Tally> = Partial::default();
     if sw.env.output.results {
-        let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
-        // A chunk that cannot be read is reported as itself, a failed write as results.csv
+        let columns = sw.header();
+        let header: Vec<String> = columns.iter().map(|c| c.name.clone()).collect();
+        // results.parquet beside (or instead of) results.csv: a row group per chunk.
+        let mut table = if fin.format.parquet() {
+            let meta = vec![
+                ("softsweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+                ("softsweep.model".to_string(), M::NAME.to_string()),
+                ("softsweep.scene".to_string(), sw.env.source.clone()),
+                ("softsweep.scene_sha256".to_string(), sw.env.hash.clone()),
+                ("softsweep.identity".to_string(), fin.identity.clone()),
+                ("softsweep.resolved_scene".to_string(), sw.model.identity().to_string()),
+                ("softsweep.scene_text".to_string(), sw.env.text.clone()),
+            ];
+            Some(crate::output::parquet::ParquetTable::create(&out.join("results.parquet"), &columns, &meta)?)
+        } else {
+            None
+        };
+        // A chunk that cannot be read is reported as itself, a failed write as the table's
         // (the error of either, as it happened).
-        let mut bad_chunk: Option<Error> = None;
+        let mut bad: Option<Error> = None;
         let rpath = out.join("results.csv");
-        let res = write_atomic(&rpath, |w| {
-            {
-                let mut cw = csv::Writer::from_writer(&mut *w);
-                cw.write_record(&header)?;
-                cw.flush()?;
-            }
+        // Each chunk's rows: to results.csv as they are read, to the Parquet table per chunk.
+        let mut each = |sink: &mut dyn FnMut(&str) -> Result<(), Error>| -> std::io::Result<()> {
             for (p, _) in chunks {
-                let got = chunk::read::<M::Tally>(p, &mut |line| w.write_all(line.as_bytes()).map_err(|source| Error::Output { path: rpath.clone(), source }));
+                let mut text = String::new();
+                let got = chunk::read::<M::Tally>(p, &mut |line| {
+                    if table.is_some() {
+                        text.push_str(line);
+                    }
+                    sink(line)
+                });
+                let got = got.and_then(|r| match table.as_mut() {
+                    Some(t) => t.push_csv(&text).map(|_| r),
+                    None => Ok(r),
+                });
                 match got {
                     Ok((_, part)) => merged.merge::<M>(&part, obj.sense, k),
                     Err(e) => {
                         let m = e.to_string();
-                        bad_chunk = Some(e);
+                        bad = Some(e);
                         return Err(std::io::Error::other(m));
                     }
                 }
             }
             Ok(())
-        });
-        if let Some(e) = bad_chunk {
+        };
+        let res = if fin.format.csv() {
+            write_atomic(&rpath, |w| {
+                {
+                    let mut cw = csv::Writer::from_writer(&mut *w);
+                    cw.write_record(&header)?;
+                    cw.flush()?;
+                }
+                each(&mut |line| w.write_all(line.as_bytes()).map_err(|source| Error::Output { path: rpath.clone(), source }))
+            })
+        } else {
+            each(&mut |_| Ok(())).map_err(|e| Error::Output { path: out.join("results.parquet"), source: e })
+        };
+        if let Some(e) = bad {
             return Err(e);
         }
         res?;
-        files.push("results.csv".to_string());
+        if fin.format.csv() {
+            files.push("results.csv".to_string());
+        }
+        if let Some(t) = table {
+            t.finish()?;
+            files.push("results.parquet".to_string());
+        }
     } else if total.is_none() {
         for (p, _) in chunks {
             let (_, part) = chunk::read::<M::Tally>(p, &mut |_| Ok(()))?;
@@ -366,13 +408,105 @@ fn publish<M: Model>(
     for (key, v) in sw.model.summary(&total.tally, &SummaryContext { precision: fin.precision, options: &sw.options }) {
         s[key] = v;
     }
-    files.push("summary.json".to_string());
     files.retain(|f| f != "summary.json");
+    files.push("report.html".to_string());
     s["files"] = json!(files);
     // The time covers everything the user waits for but the write of this file.
     s["elapsed_s"] = json!(fin.t0.elapsed().as_secs_f64());
+    write_report(sw, fin, out, &s, &top, &files)?;
     write_json_atomic(&out.join("summary.json"), &s)?;
     Ok(s)
+}
+
+/// A shell word: as it is when it is plain, else single-quoted.
+fn shell_word(w: &str) -> String {
+    if !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c)) {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
+    }
+}
+
+/// The command that writes these outputs again: `softsweep run` with every option that
+/// determines them (or the `merge` of the parts).
+fn reproduce<M: Model>(sw: &Sweep<M>, fin: &Finish, out: &Path) -> String {
+    let mut c: Vec<String> = vec!["softsweep".into()];
+    if fin.merging {
+        c.push("merge".into());
+        c.extend(fin.dirs.iter().map(|d| d.display().to_string()));
+    } else {
+        c.push("run".into());
+        if sw.env.source != crate::models::DEFAULT_SCENE_NAME {
+            c.push(sw.env.source.clone());
+        }
+        if fin.backend != "cpu" {
+            c.extend(["--backend".into(), fin.backend.clone()]);
+        }
+        if fin.precision != crate::model::Precision::F64 {
+            c.extend(["--precision".into(), fin.precision.as_str().into()]);
+        }
+        if let Some(a) = sw.options.accuracy {
+            c.extend(["--accuracy".into(), a.as_str().into()]);
+        }
+        if let Some(m) = &sw.options.method {
+            c.extend(["--method".into(), m.clone()]);
+        }
+        if sw.options.error_estimate {
+            c.push("--error-estimate".into());
+        }
+        for set in &sw.sets {
+            c.extend(["--set".into(), set.clone()]);
+        }
+        c.extend(["--chunk".into(), fin.chunk_size.to_string(), "--on-failure".into(), fin.on_failure.as_str().into()]);
+    }
+    if fin.format != crate::scene::TableFormat::Csv {
+        c.extend(["--format".into(), fin.format.as_str().into()]);
+    }
+    c.extend(["--out".into(), out.display().to_string()]);
+    c.iter().map(|w| shell_word(w)).collect::<Vec<_>>().join(" ")
+}
+
+/// Write report.html from the summary and the best cases.
+fn write_report<M: Model>(sw: &Sweep<M>, fin: &Finish, out: &Path, s: &serde_json::Value, top: &[super::sink::TopEntry], files: &[String]) -> Result<(), Error> {
+    let obj = sw.model.objective();
+    let statuses = M::STATUSES.iter().filter_map(|st| s["status_counts"][*st].as_u64().map(|n| (st.to_string(), n))).collect();
+    let g = |k: &str| match &s[k] {
+        serde_json::Value::String(t) => t.clone(),
+        serde_json::Value::Null => "-".into(),
+        v => v.to_string(),
+    };
+    let secs = |k: &str| s[k].as_f64().map(|v| format!("{v:.3} s")).unwrap_or_else(|| "-".into());
+    let facts = vec![
+        ("cases".to_string(), g("cases")),
+        ("backend".into(), format!("{} ({})", g("backend"), g("device"))),
+        ("precision".into(), g("precision")),
+        ("threads".into(), g("threads")),
+        ("evaluation".into(), secs("evaluation_s")),
+        ("whole command".into(), secs("elapsed_s")),
+        ("failure policy".into(), g("on_failure")),
+        ("softsweep".into(), g("version")),
+    ];
+    let figures = files
+        .iter()
+        .filter(|f| f.ends_with(".png") || f.ends_with(".svg"))
+        .map(|f| (f.trim_end_matches(".png").trim_end_matches(".svg").replace('-', " "), f.clone()))
+        .collect();
+    let r = crate::output::report::Report {
+        name: sw.env.name.clone(),
+        model: M::NAME.into(),
+        description: sw.env.description.clone(),
+        hash: sw.env.hash.clone(),
+        source: sw.env.source.clone(),
+        command: reproduce(sw, fin, out),
+        facts,
+        statuses,
+        objective: format!("{}, {} first", obj.metric, if obj.sense == Sense::Maximize { "largest" } else { "smallest" }),
+        best_header: sw.header().into_iter().map(|c| c.name).collect(),
+        best_rows: top.iter().take(10).map(|t| t.row.clone()).collect(),
+        figures,
+        files: files.to_vec(),
+    };
+    crate::output::report::write(&r, out)
 }
 
 /// Write every view's heatmap matrices (CSV) and figures (PNG), and with slice tables the

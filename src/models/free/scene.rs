@@ -125,11 +125,13 @@ pub struct FreeOutputSpec {
     /// best case's values of the others.
     #[serde(default)]
     pub slices: Vec<SliceSpec>,
+    /// Format of results.csv with `all`: "csv" (default), "parquet" or "both".
+    pub format: Option<crate::scene::TableFormat>,
 }
 
 impl Default for FreeOutputSpec {
     fn default() -> Self {
-        FreeOutputSpec { dir: None, best: None, all: false, heatmaps: None, slices: vec![] }
+        FreeOutputSpec { dir: None, best: None, all: false, heatmaps: None, slices: vec![], format: None }
     }
 }
 
@@ -283,6 +285,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(FreeScene, Envelope)
             slices: sf.output.slices.clone(),
             default_view: DefaultView::FirstTwoAtBest,
             slice_tables: true,
+            format: sf.output.format.unwrap_or_default(),
         };
         let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
         let scene = FreeScene {

@@ -245,6 +245,8 @@ pub struct OutputSpec {
     /// 2-D slices of a sweep with more axes, drawn as heatmaps too.
     #[serde(default)]
     pub slices: Vec<SliceSpec>,
+    /// "csv" (default), "parquet" or "both".
+    pub format: Option<crate::scene::TableFormat>,
 }
 
 fn default_heatmaps() -> Vec<String> {
@@ -253,6 +255,6 @@ fn default_heatmaps() -> Vec<String> {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { dir: None, work: false, error_estimate: false, heatmaps: default_heatmaps(), slices: vec![] }
+        OutputSpec { dir: None, work: false, error_estimate: false, heatmaps: default_heatmaps(), slices: vec![], format: None }
     }
 }
