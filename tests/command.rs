@@ -379,7 +379,8 @@ fn sigint_stops_the_cases_and_resume_finishes() {
     let out = s.run("o", &["--resume"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("belongs to another run"), "{}", String::from_utf8_lossy(&out.stderr));
-    std::fs::write(&s.scene, original).unwrap();
+    // More jobs (a bigger node) is the same run: --resume continues it.
+    std::fs::write(&s.scene, original.replace("jobs = 2", "jobs = 3")).unwrap();
     let out = s.run("o", &["--resume"]);
     assert!(out.status.success());
     assert_eq!(rows(&s.dir.join("o/results.csv")).iter().filter(|r| r["status"] == "ok").count(), 3);

@@ -311,8 +311,15 @@ impl Model for CommandModel {
         }
         Ok(())
     }
+    /// Everything but `jobs` and `keep` (how many cases run at once and which work directories
+    /// stay do not change a result: a run resumed on a bigger node with more jobs continues).
     fn identity(&self) -> serde_json::Value {
-        json!({ "command": self.scene, "base": self.base.values })
+        let mut scene = json!(self.scene);
+        if let Some(m) = scene.as_object_mut() {
+            m.remove("jobs");
+            m.remove("keep");
+        }
+        json!({ "command": scene, "base": self.base.values })
     }
     fn describe(&self) -> String {
         let s = &self.scene;
