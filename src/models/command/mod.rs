@@ -107,10 +107,11 @@ pub struct CommandModel {
     attempted: Arc<Mutex<std::collections::HashMap<usize, u32>>>,
 }
 
-/// Format a parameter value for a path, an argument or a template: the shortest text that
-/// reads back as the same f64.
+/// Format a parameter value for a path, an argument or a template as results.csv writes it:
+/// the shortest text that reads back as the same f64, in exponent form below 1e-3 and from
+/// 1e7 (`1e-7`, not `0.0000001`).
 pub fn value_text(v: f64) -> String {
-    format!("{v}")
+    crate::output::fmt_f64(v)
 }
 
 /// A value quoted for `sh`.
