@@ -209,6 +209,15 @@ fn retries_and_the_failure_policies() {
     assert!(!s.dir.join("ab/results.csv").exists());
 }
 
+/// Parameters x (swept) and y (= `y`), and the named responses.
+fn inputs_outputs(y: f64, responses: &[&str]) -> String {
+    let mut t = format!("[[command.parameters]]\nname = \"x\"\n[[command.parameters]]\nname = \"y\"\nvalue = {y:?}\n");
+    for r in responses {
+        t.push_str(&format!("[[command.responses]]\nname = \"{r}\"\n"));
+    }
+    t
+}
+
 #[test]
 fn dakota_parameters_and_results_files() {
     let text = format!(
@@ -218,21 +227,13 @@ run = ["python3", "{}", "{{parameters}}", "{{results}}"]
 parameters_format = "dakota"
 results_format = "dakota"
 keep = "all"
-[[command.parameters]]
-name = "x"
-[[command.parameters]]
-name = "y"
-value = 0.25
-[[command.responses]]
-name = "f"
-[[command.responses]]
-name = "g"
-[sweep]
+{}[sweep]
 [[sweep.axes]]
 key = "x"
 values = [-1.5, 0.1, 3.0e-7]
 "#,
-        fixture("dakota_driver.py")
+        fixture("dakota_driver.py"),
+        inputs_outputs(0.25, &["f", "g"])
     );
     let s = setup(&text, serde_json::json!({}));
     let out = s.run("d", &[]);
@@ -264,23 +265,12 @@ files = ["model.inp"]
 template = ["model.inp"]
 work_directory = "runs/c{case}-x{x}"
 keep = "all"
-[[command.parameters]]
-name = "x"
-[[command.parameters]]
-name = "y"
-value = 2.0
-[[command.responses]]
-name = "f"
-[[command.responses]]
-name = "g"
-[[command.responses]]
-name = "h"
-[sweep]
+{}[sweep]
 [[sweep.axes]]
 key = "x"
 values = [1.5, 4.0]
 "#;
-    std::fs::write(d.join("s.toml"), text).unwrap();
+    std::fs::write(d.join("s.toml"), text.replace("{}", &inputs_outputs(2.0, &["f", "g", "h"]))).unwrap();
     let out = Command::new(common::bin()).args(["run", "s.toml", "--out", "o", "-q"]).current_dir(d).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rs = rows(&d.join("o/results.csv"));
