@@ -1,13 +1,13 @@
 //! Seed 001's Fig. 8 in the reduced model: the tip's path from pressurisation to the plate
 //! for the centre design of sweeps/seed001-bbd.toml (BT 2.25 mm, CS 64 mm^2, TT 4 mm), with
 //! the rod drawn at rest, at a third and two thirds of the time to impact and at impact, and
-//! the plate's face. Writes docs/img/seed001-trajectory.png and prints the run.
+//! the plate's face. Writes docs/img/seed001-trajectory.png and .svg and prints the run.
 //! Run: `cargo run --release --example seed001_trajectory`.
 
 use softsweep::model::Model;
 use softsweep::models::spiral::rod::simulate;
 use softsweep::models::spiral::SpiralModel;
-use softsweep::output::plot::{line_plot, LinePlot, Series};
+use softsweep::output::figure::{save, FigureFormat, LinePlot, Series};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let file = "sweeps/seed001-bbd.toml";
@@ -58,9 +58,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         points_label: String::new(),
         marks: vec![],
     };
-    let cv = line_plot(&lp);
     std::fs::create_dir_all("docs/img")?;
-    cv.write_png(&mut std::fs::File::create("docs/img/seed001-trajectory.png")?)?;
-    println!("wrote docs/img/seed001-trajectory.png");
+    save(&lp, std::path::Path::new("docs/img"), "seed001-trajectory", &FigureFormat::ALL)?;
+    println!("wrote docs/img/seed001-trajectory.png and .svg");
     Ok(())
 }

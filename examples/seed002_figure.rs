@@ -1,13 +1,13 @@
 //! The seed-002 comparison of docs/MODEL.md ("Tube"): elongation at 60 kPa over the winding
 //! angle for the five equal-area channels (sweeps/seed002-winding.toml, both readings of the
 //! outer surface) beside the seed's Abaqus values (Tables 1 and 2, and the circle at 9 deg).
-//! Writes docs/img/seed002-winding.png and prints the table of model against FEM.
+//! Writes docs/img/seed002-winding.png and .svg and prints the table of model against FEM.
 //! Run: `cargo run --release --example seed002_figure`.
 
 use softsweep::model::{Model, Precision};
 use softsweep::models::tube::geometry::{shape_name, Outer};
 use softsweep::models::tube::{TubeKey, TubeModel};
-use softsweep::output::plot::{line_plot, LinePlot, Marks, Series};
+use softsweep::output::figure::{save, FigureFormat, LinePlot, Marks, Series};
 
 /// Seed 002 Tables 1 (triangle) and 2 (square): winding angle (deg), elongation (mm).
 const FEM: &[(u32, [(f64, f64); 5])] = &[
@@ -46,9 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         points_label: String::new(),
         marks,
     };
-    let cv = line_plot(&lp);
-    let mut f = std::fs::File::create("docs/img/seed002-winding.png")?;
-    cv.write_png(&mut f)?;
+    save(&lp, std::path::Path::new("docs/img"), "seed002-winding", &FigureFormat::ALL)?;
     // The table: model under both readings against the FEM, with the ratio.
     let circ = model.clone();
     model.scene.outer = Outer::Offset;

@@ -56,9 +56,9 @@ fn run_writes_results_and_summary() {
     let jmax = rows.iter().map(|r| r[col("j_vol")].parse::<f64>().unwrap()).fold(f64::MIN, f64::max);
     assert_eq!(best["j_vol"].as_f64().unwrap(), jmax);
     assert!(best["valves.area2"].is_number() && best["k3"].is_number());
-    // No temporary files left behind: results, summary, report, 3 heatmaps x (csv, png).
+    // No temporary files left behind: results, summary, report, 3 heatmaps x (csv, png, svg).
     let names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    assert_eq!(names.len(), 9, "{names:?}");
+    assert_eq!(names.len(), 12, "{names:?}");
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
 }
 

@@ -1,14 +1,15 @@
 //! Outputs people read without glue: tidy results.csv, heatmap CSV (pivot of the tidy file),
-//! heatmap and trajectory PNGs, the summary sidecar (snapshot with volatile fields redacted),
+//! heatmap and trajectory figures (PNG and SVG, `[output] figures`), the summary sidecar (snapshot with volatile fields redacted),
 //! and failed cases kept visible.
 
 mod common;
-use softsweep::output::plot::{HeatLayout, FAILED, FAILED_HATCH};
+use softsweep::output::figure::{HeatLayout, FAILED, FAILED_HATCH};
 use std::process::Command;
 
 static SCENE: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| common::small_scene("outputs", ""));
 
 fn run_scene(text: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join("out");
@@ -22,6 +23,16 @@ fn read_csv(p: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
     let h = rd.headers().unwrap().iter().map(String::from).collect();
     let rows = rd.records().map(|r| r.unwrap().iter().map(String::from).collect()).collect();
     (h, rows)
+}
+
+/// Whether a pixel is a failed cell's colour: its grey, its red hatch, or an antialiased blend
+/// of the two (green = blue, red from 198 up; no viridis colour is so).
+fn is_failed_colour(p: &[u8]) -> bool {
+    let on_segment = (0..=20).any(|k| {
+        let t = k as f64 / 20.0;
+        (0..3).all(|i| ((FAILED[i] as f64 * (1.0 - t) + FAILED_HATCH[i] as f64 * t) - p[i] as f64).abs() <= 3.0)
+    });
+    on_segment || p == FAILED || p == FAILED_HATCH
 }
 
 fn png_size_and_pixels(p: &std::path::Path) -> (u32, u32, Vec<u8>) {
@@ -52,6 +63,13 @@ fn heatmap_csv_is_the_pivot_of_the_tidy_results() {
         }
         let (w, hgt, _) = png_size_and_pixels(&out.join(format!("heatmap-{metric}.png")));
         assert_eq!((w, hgt), (900, 700));
+        // The SVG beside it: real text, the shared power of ten raised in the axis label, the
+        // six cells as rectangles (few cells: no embedded image).
+        let svg = std::fs::read_to_string(out.join(format!("heatmap-{metric}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(svg.contains("valves.area3 (×10⁻⁶ m²)"), "axis label with raised exponent and unit");
+        assert!(svg.contains("valves.area2 (×10⁻⁵ m²)"));
+        assert!(!svg.contains("<image"), "six cells are drawn as shapes");
     }
 }
 
@@ -103,12 +121,22 @@ fn failed_cases_keep_their_rows_are_nan_in_the_matrix_and_distinct_in_the_png() 
         if r[st] == "max_steps" {
             assert_eq!(m[i][j + 1], "NaN");
             assert!(!r[msg].is_empty());
-            assert!(p == FAILED || p == FAILED_HATCH, "failed cell ({i},{j}) has colour {p:?}");
+            assert!(is_failed_colour(p), "failed cell ({i},{j}) has colour {p:?}");
+            // The red hatch shows somewhere in the cell.
+            let (x0, y0, x1, y1) = l.cell(i, j, 2, 3);
+            let red = (y0 + 1..y1 - 1).any(|y| (x0 + 1..x1 - 1).any(|x| {
+                let k = (y as usize * w as usize + x as usize) * 3;
+                px[k] as i32 - px[k + 1] as i32 > 100
+            }));
+            assert!(red, "failed cell ({i},{j}) is hatched");
         } else {
             assert_ne!(m[i][j + 1], "NaN");
-            assert!(p != FAILED && p != FAILED_HATCH, "ok cell ({i},{j}) drawn as failed");
+            assert!(!is_failed_colour(p), "ok cell ({i},{j}) drawn as failed ({p:?})");
         }
     }
+    let n_failed = failed.len();
+    let svg = std::fs::read_to_string(out.join("heatmap-j_vol.svg")).unwrap();
+    assert!(svg.contains(&format!("failed ({n_failed})")), "the legend counts the failed cells");
 }
 
 #[test]
@@ -123,7 +151,7 @@ fn simulate_draws_a_trajectory_png() {
     let (w, h, px) = png_size_and_pixels(&out.join("trajectory.png"));
     assert_eq!((w, h), (900, 560));
     // The three series colours appear.
-    for c in &softsweep::output::plot::PALETTE[..3] {
+    for c in &softsweep::output::figure::PALETTE[..3] {
         assert!(px.chunks(3).any(|p| p == c), "series colour {c:?} missing");
     }
 }
@@ -152,4 +180,23 @@ fn slices_of_a_3d_sweep_are_the_matching_rows() {
     let r = Command::new(common::bin()).args(["check", scene.to_str().unwrap()]).output().unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("output.slices[1].rows"));
+}
+
+#[test]
+fn figures_key_picks_the_formats() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg_only = run_scene(&SCENE.replace("[solver]", "[output]\nfigures = [\"svg\"]\n[solver]"), &dir.path().join("a"));
+    assert!(svg_only.join("heatmap-j_vol.svg").exists() && !svg_only.join("heatmap-j_vol.png").exists());
+    let report = std::fs::read_to_string(svg_only.join("report.html")).unwrap();
+    assert!(report.contains("<svg role=\"img\""), "report.html inlines the SVG");
+    let none = run_scene(&SCENE.replace("[solver]", "[output]\nfigures = []\n[solver]"), &dir.path().join("b"));
+    assert!(!none.join("heatmap-j_vol.svg").exists() && !none.join("heatmap-j_vol.png").exists());
+    assert!(none.join("heatmap-j_vol.csv").exists(), "matrices are written whatever the figures");
+    // An unknown format is refused with its key path.
+    let scene = dir.path().join("bad.toml");
+    std::fs::write(&scene, SCENE.replace("[solver]", "[output]\nfigures = [\"jpg\"]\n[solver]")).unwrap();
+    let r = Command::new(common::bin()).args(["check", scene.to_str().unwrap()]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("bad.toml:") && e.contains("unknown variant `jpg`, expected `png` or `svg`"), "{e}");
 }

@@ -33,9 +33,15 @@ fn every_run_writes_a_self_contained_report() {
     }
     for f in summary["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()) {
         assert!(h.contains(&format!("<a href=\"{f}\">")), "a link to {f}");
+        // Each figure inlined once, as its SVG (the PNG beside it is linked, not repeated).
+        if f.ends_with(".svg") {
+            let svg = std::fs::read_to_string(dir.path().join("o").join(f)).unwrap();
+            let body = svg.split_once('>').unwrap().1;
+            assert!(h.contains(body), "{f} is inlined");
+        }
         if f.ends_with(".png") {
             let png = std::fs::read(dir.path().join("o").join(f)).unwrap();
-            assert!(h.contains(&base64_of(&png)), "{f} is inlined");
+            assert!(!h.contains(&base64_of(&png)), "{f} is not inlined beside its SVG");
         }
     }
     assert!(!h.contains("<script") && !h.contains("http://") && !h.contains("https://") && !h.contains("<link"), "nothing loaded from elsewhere");

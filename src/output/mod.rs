@@ -1,12 +1,12 @@
 //! Writers that see columns, not models: typed table cells and their CSV and JSON forms
-//! ([`table`]), heatmap matrices and figures ([`heatmap`], [`plot`]), and atomic publication
+//! ([`table`]), heatmap matrices ([`heatmap`]), figures as PNG and SVG ([`figure`]), results.parquet ([`parquet`]), report.html ([`report`]), and atomic publication
 //! ([`atomic`]): every file is written to a temporary name in its folder, flushed, fsynced and
 //! renamed, so it appears complete or not at all.
 
 pub mod atomic;
+pub mod figure;
 pub mod heatmap;
 pub mod parquet;
-pub mod plot;
 pub mod report;
 pub mod table;
 

@@ -1,5 +1,5 @@
-//! report.html: one self-contained page per run folder (inline CSS, figures inlined as data
-//! URIs, no script, no font or style from a network: lab clusters are often offline) with the
+//! report.html: one self-contained page per run folder (inline CSS, figures inlined as SVG, or
+//! as PNG data URIs where a run writes no SVG; no script, no font or style from a network: lab clusters are often offline) with the
 //! scene's name and hash, the command that reproduces the run, the status counts, the best
 //! cases, every figure and links to the files.
 
@@ -34,8 +34,9 @@ pub struct Report {
     pub best_header: Vec<String>,
     /// Best cases, best first.
     pub best_rows: Vec<Vec<String>>,
-    /// Figures: (caption, file name in the run folder).
-    pub figures: Vec<(String, String)>,
+    /// Figures: (caption, its files in the run folder: one figure's PNG and/or SVG). The SVG
+    /// is inlined where there is one, else the PNG.
+    pub figures: Vec<(String, Vec<String>)>,
     /// Every file of the run folder.
     pub files: Vec<String>,
 }
@@ -62,7 +63,7 @@ h1{font-size:1.6rem;margin-bottom:.2rem}h2{font-size:1.2rem;margin-top:2rem;bord
 pre{background:#f5f5f5;padding:.6rem .8rem;overflow-x:auto;border-radius:4px}\
 table{border-collapse:collapse;font-size:.85rem;margin:.5rem 0}td,th{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}\
 th{background:#f0f0f0}td.t,th.t{text-align:left}.scroll{overflow-x:auto}\
-figure{margin:1rem 0}figure img{max-width:100%;height:auto;border:1px solid #eee}figcaption{color:#444;font-size:.9rem}\
+figure{margin:1rem 0}figure img,figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{color:#444;font-size:.9rem}\
 ul.files{columns:2;font-size:.9rem}";
 
 /// The page's HTML (figures read from `dir` and inlined).
@@ -102,11 +103,17 @@ pub fn html(r: &Report, dir: &Path) -> String {
     }
     if !r.figures.is_empty() {
         h.push_str("<h2>Figures</h2>\n");
-        for (caption, file) in &r.figures {
-            let Ok(bytes) = std::fs::read(dir.join(file)) else { continue };
-            let mime = if file.ends_with(".svg") { "image/svg+xml" } else { "image/png" };
-            let data = base64::engine::general_purpose::STANDARD.encode(bytes);
-            let _ = writeln!(h, "<figure><img alt=\"{}\" src=\"data:{mime};base64,{data}\"><figcaption>{} (<a href=\"{}\">{}</a>)</figcaption></figure>", e(caption), e(caption), e(file), e(file));
+        for (caption, files) in &r.figures {
+            let links: Vec<String> = files.iter().map(|f| format!("<a href=\"{}\">{}</a>", e(f), e(f))).collect();
+            let svg = files.iter().filter(|f| f.ends_with(".svg")).find_map(|f| std::fs::read_to_string(dir.join(f)).ok());
+            let body = if let Some(s) = svg {
+                inline_svg(&s, caption)
+            } else if let Some(bytes) = files.iter().filter(|f| f.ends_with(".png")).find_map(|f| std::fs::read(dir.join(f)).ok()) {
+                format!("<img alt=\"{}\" src=\"data:image/png;base64,{}\">", e(caption), base64::engine::general_purpose::STANDARD.encode(bytes))
+            } else {
+                continue;
+            };
+            let _ = writeln!(h, "<figure>{body}<figcaption>{} ({})</figcaption></figure>", e(caption), links.join(", "));
         }
     }
     h.push_str("<h2>Files</h2>\n<ul class=\"files\">\n");
@@ -117,6 +124,16 @@ pub fn html(r: &Report, dir: &Path) -> String {
     h.push_str(env!("CARGO_PKG_VERSION"));
     h.push_str(".</p>\n</body>\n</html>\n");
     h
+}
+
+/// An SVG document as an element of the page: the XML declaration and the namespace
+/// attribute dropped (an HTML parser puts `<svg>` in the SVG namespace itself), an accessible
+/// name added.
+fn inline_svg(doc: &str, caption: &str) -> String {
+    let s = doc.trim_start();
+    let s = if s.starts_with("<?xml") { s.split_once("?>").map(|x| x.1).unwrap_or(s).trim_start() } else { s };
+    let s = s.replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1);
+    s.replacen("<svg", &format!("<svg role=\"img\" aria-label=\"{}\"", escape(caption)), 1)
 }
 
 /// Write `dir/report.html`.
@@ -133,11 +150,12 @@ mod tests {
     fn text_is_escaped_and_figures_inlined() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("heatmap-x.png"), [0x89, b'P', b'N', b'G']).unwrap();
+        std::fs::write(dir.path().join("y.svg"), "<?xml version=\"1.0\"?>\n<svg width=\"9\" height=\"9\" viewBox=\"0 0 9 9\" xmlns=\"http://www.w3.org/2000/svg\"><text>y</text></svg>").unwrap();
         let r = Report {
             name: "a<b".into(),
             command: "softsweep run 'x & y.toml'".into(),
             statuses: vec![("ok".into(), 3)],
-            figures: vec![("x".into(), "heatmap-x.png".into()), ("gone".into(), "missing.png".into())],
+            figures: vec![("x".into(), vec!["heatmap-x.png".into()]), ("gone".into(), vec!["missing.png".into()]), ("y".into(), vec!["y.png".into(), "y.svg".into()])],
             files: vec!["results.csv".into()],
             ..Default::default()
         };
@@ -145,6 +163,8 @@ mod tests {
         assert!(h.contains("<h1>a&lt;b</h1>") && h.contains("&#39;x &amp; y.toml&#39;"));
         assert!(h.contains("src=\"data:image/png;base64,iVBORw==\""));
         assert!(!h.contains("missing.png"), "a figure that cannot be read is left out");
+        assert!(h.contains("<figure><svg role=\"img\" aria-label=\"y\" width=\"9\""), "the SVG is inlined, not the PNG beside it");
+        assert!(h.contains("<a href=\"y.png\">y.png</a>, <a href=\"y.svg\">y.svg</a>"));
         assert!(!h.contains("<script") && !h.contains("http"), "no script, nothing from a network");
     }
 }

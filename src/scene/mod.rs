@@ -192,6 +192,10 @@ pub struct OutputCommon {
     /// same whatever the table's format).
     #[serde(skip)]
     pub format: TableFormat,
+    /// Figure formats written for every figure (`[output] figures`, default PNG and SVG; not
+    /// part of the run identity either).
+    #[serde(skip)]
+    pub figures: Vec<crate::output::figure::FigureFormat>,
 }
 
 /// `[load]` of the continuum models (tube, spiral): a gauge pressure and its unit.
@@ -221,6 +225,8 @@ pub struct CaseOutputSpec {
     pub slices: Vec<SliceSpec>,
     /// "csv" (default), "parquet" or "both".
     pub format: Option<TableFormat>,
+    /// Figure formats: any of "png", "svg" (default both; `[]` for none).
+    pub figures: Option<Vec<crate::output::figure::FigureFormat>>,
 }
 
 impl CaseOutputSpec {
@@ -235,7 +241,16 @@ impl CaseOutputSpec {
             default_view: DefaultView::FirstTwoAtBest,
             slice_tables: true,
             format: self.format.unwrap_or_default(),
+            figures: figures(&self.figures),
         }
+    }
+}
+
+/// The figure formats of `[output] figures` (default: every format), each once.
+pub fn figures(given: &Option<Vec<crate::output::figure::FigureFormat>>) -> Vec<crate::output::figure::FigureFormat> {
+    match given {
+        None => crate::output::figure::FigureFormat::ALL.to_vec(),
+        Some(v) => crate::output::figure::FigureFormat::ALL.into_iter().filter(|f| v.contains(f)).collect(),
     }
 }
 

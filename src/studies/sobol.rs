@@ -8,7 +8,7 @@
 use crate::error::Error;
 use crate::output::atomic::{write_atomic, write_json_atomic};
 use crate::output::fmt_f64;
-use crate::output::plot::{Canvas, BLACK};
+use crate::output::figure::{save, Bars, FigureFormat};
 use crate::rng::SplitMix;
 use crate::studies::rsm::data::Data;
 use std::path::Path;
@@ -244,7 +244,7 @@ pub fn from_run(dir: &Path, responses: &[String], accept: &[String], opt: SobolO
     Ok(out)
 }
 
-/// Write sobol.csv, sobol.json and sobol-<response>.png (bars of S1 and ST with their
+/// Write sobol.csv, sobol.json and sobol-<response>.png and .svg (bars of S1 and ST with their
 /// intervals); returns the file names.
 pub fn write(out: &Path, all: &[SobolIndices]) -> Result<Vec<String>, Error> {
     std::fs::create_dir_all(out).map_err(|source| Error::Output { path: out.to_path_buf(), source })?;
@@ -263,10 +263,7 @@ pub fn write(out: &Path, all: &[SobolIndices]) -> Result<Vec<String>, Error> {
         Ok(())
     })?;
     for s in all {
-        let name = format!("sobol-{}.png", crate::output::file_safe(&s.response));
-        let cv = bars(s);
-        write_atomic(&out.join(&name), |w| cv.write_png(w))?;
-        files.push(name);
+        files.extend(save(&bars(s), out, &format!("sobol-{}", crate::output::file_safe(&s.response)), &FigureFormat::ALL)?);
     }
     files.push("sobol.json".into());
     write_json_atomic(&out.join("sobol.json"), &serde_json::json!({ "indices": all, "files": files, "conventions": "SALib.analyze.sobol: standardised output; S1 Saltelli 2010, ST Jansen 1999, S2 Saltelli 2002; conf = half-width Z * bootstrap sd (ddof 1)" }))?;
@@ -274,45 +271,12 @@ pub fn write(out: &Path, all: &[SobolIndices]) -> Result<Vec<String>, Error> {
 }
 
 /// A bar chart of S1 and ST per factor with their intervals.
-fn bars(s: &SobolIndices) -> Canvas {
-    let (w, h) = (900usize, 560usize);
-    let mut cv = Canvas::new(w, h);
-    let (left, top, pw, ph) = (80i64, 60i64, w as i64 - 80 - 160, h as i64 - 60 - 120);
-    let hi = s.first_and_total.iter().map(|f| (f.st + f.st_conf.max(0.0)).max(f.s1 + f.s1_conf.max(0.0))).fold(1.0f64, f64::max);
-    let lo = s.first_and_total.iter().map(|f| (f.s1 - f.s1_conf.max(0.0)).min(f.st - f.st_conf.max(0.0))).fold(0.0f64, f64::min);
-    let py = |v: f64| top + ph - ((v - lo) / (hi - lo) * ph as f64).round() as i64;
-    for t in crate::output::plot::nice_ticks(lo, hi) {
-        cv.line(left, py(t), left + pw, py(t), [230, 230, 230], 1, 0);
-        let l = crate::output::plot::tick_label(t);
-        cv.text(left - 8 - Canvas::text_width(&l, 1), py(t) - 4, &l, 1, BLACK);
+fn bars(s: &SobolIndices) -> Bars {
+    Bars {
+        groups: s.first_and_total.iter().map(|f| f.factor.clone()).collect(),
+        measures: vec![("S1 (first order)".into(), [68, 119, 170]), ("ST (total)".into(), [238, 102, 119])],
+        values: s.first_and_total.iter().map(|f| vec![(f.s1, f.s1_conf), (f.st, f.st_conf)]).collect(),
+        y_label: "index".into(),
+        title: format!("Sobol indices of {} (N = {}, {}% intervals)", s.response, s.n, (s.conf_level * 100.0).round()),
     }
-    let colours = [[68, 119, 170], [238, 102, 119]];
-    let d = s.first_and_total.len().max(1) as i64;
-    let slot = pw / d;
-    for (i, f) in s.first_and_total.iter().enumerate() {
-        let x0 = left + i as i64 * slot;
-        for (k, (v, c)) in [(f.s1, f.s1_conf), (f.st, f.st_conf)].into_iter().enumerate() {
-            let bx = x0 + slot / 6 + k as i64 * slot / 3;
-            let bw = slot / 3 - 4;
-            let (ya, yb) = (py(v.max(0.0).min(hi)), py(0.0f64.max(lo)));
-            cv.rect(bx, ya.min(yb), bx + bw, ya.max(yb), colours[k]);
-            if c.is_finite() {
-                let xm = bx + bw / 2;
-                cv.line(xm, py(v - c), xm, py(v + c), BLACK, 1, 0);
-                cv.line(xm - 5, py(v - c), xm + 5, py(v - c), BLACK, 1, 0);
-                cv.line(xm - 5, py(v + c), xm + 5, py(v + c), BLACK, 1, 0);
-            }
-        }
-        let l = &f.factor;
-        cv.text(x0 + slot / 2 - Canvas::text_width(l, 1) / 2, top + ph + 10, l, 1, BLACK);
-    }
-    cv.line(left, py(0.0f64.max(lo)), left + pw, py(0.0f64.max(lo)), BLACK, 1, 0);
-    cv.line(left, top, left, top + ph, BLACK, 1, 0);
-    for (k, label) in ["S1 (first order)", "ST (total)"].iter().enumerate() {
-        let ly = top + 10 + k as i64 * 20;
-        cv.rect(left + pw + 12, ly, left + pw + 26, ly + 12, colours[k]);
-        cv.text(left + pw + 32, ly + 2, label, 1, BLACK);
-    }
-    cv.text(left, 20, &format!("Sobol indices of {} (N = {}, {}% intervals)", s.response, s.n, (s.conf_level * 100.0).round()), 2, BLACK);
-    cv
 }

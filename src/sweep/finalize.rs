@@ -14,7 +14,7 @@ use crate::error::Error;
 use crate::model::{Cases, Model, Precision, Sense, SummaryContext};
 use crate::output::atomic::{write_atomic, write_json_atomic};
 use crate::output::heatmap::write_matrix;
-use crate::output::plot::{heatmap, Heatmap};
+use crate::output::figure::{self, Heatmap};
 use crate::scene::FailurePolicy;
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -178,8 +178,8 @@ pub fn finalize<M: Model>(
 
 /// The output files a run of this tool writes into its folder (by name; summary.json last).
 fn is_output_name(name: &str) -> bool {
-    let csv_png = |stem: &str| name.starts_with(stem) && (name.ends_with(".csv") || name.ends_with(".png"));
-    matches!(name, "results.csv" | "results.parquet" | "best.csv" | "report.html") || csv_png("heatmap-") || (name.starts_with("slice-") && name.ends_with(".csv"))
+    let table_or_figure = |stem: &str| name.starts_with(stem) && (name.ends_with(".csv") || name.ends_with(".png") || name.ends_with(".svg"));
+    matches!(name, "results.csv" | "results.parquet" | "best.csv" | "report.html") || table_or_figure("heatmap-") || (name.starts_with("slice-") && name.ends_with(".csv"))
 }
 
 /// Retire a finished run in `out` before the first file of a new one is published:
@@ -486,11 +486,15 @@ fn write_report<M: Model>(sw: &Sweep<M>, fin: &Finish, out: &Path, s: &serde_jso
         ("failure policy".into(), g("on_failure")),
         ("softsweep".into(), g("version")),
     ];
-    let figures = files
-        .iter()
-        .filter(|f| f.ends_with(".png") || f.ends_with(".svg"))
-        .map(|f| (f.trim_end_matches(".png").trim_end_matches(".svg").replace('-', " "), f.clone()))
-        .collect();
+    // One entry per figure, with its PNG and SVG files together.
+    let mut figures: Vec<(String, Vec<String>)> = vec![];
+    for f in files.iter().filter(|f| f.ends_with(".png") || f.ends_with(".svg")) {
+        let caption = f.trim_end_matches(".png").trim_end_matches(".svg").replace('-', " ");
+        match figures.iter_mut().find(|(c, _)| *c == caption) {
+            Some((_, v)) => v.push(f.clone()),
+            None => figures.push((caption, vec![f.clone()])),
+        }
+    }
     let r = crate::output::report::Report {
         name: sw.env.name.clone(),
         model: M::NAME.into(),
@@ -509,7 +513,7 @@ fn write_report<M: Model>(sw: &Sweep<M>, fin: &Finish, out: &Path, s: &serde_jso
     crate::output::report::write(&r, out)
 }
 
-/// Write every view's heatmap matrices (CSV) and figures (PNG), and with slice tables the
+/// Write every view's heatmap matrices (CSV) and figures (PNG and/or SVG), and with slice tables the
 /// view's rows; returns the file names.
 fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<usize>, sense: Sense, metric: &str) -> Result<Vec<String>, Error> {
     let mut files = vec![];
@@ -540,6 +544,9 @@ fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<
                 values: &shown,
                 xs: &xa.values,
                 ys: &ya.values,
+                x_log: xa.log,
+                y_log: ya.log,
+                value_label: label.clone(),
                 x_label: sw.model.axis_label(&xa.name, xa.key),
                 y_label: sw.model.axis_label(&ya.name, ya.key),
                 title: if v.note.is_empty() { format!("{label} - {}", sw.env.name) } else { format!("{label} at {}", v.note) },
@@ -548,10 +555,7 @@ fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<
                 marks: vec![],
                 marks_label: String::new(),
             };
-            let png = format!("heatmap-{name}{}.png", v.suffix);
-            let cv = heatmap(&hm);
-            write_atomic(&out.join(&png), |w| cv.write_png(w))?;
-            files.push(png);
+            files.extend(figure::save(&hm, out, &format!("heatmap-{name}{}", v.suffix), &sw.env.output.figures)?);
         }
     }
     Ok(files)

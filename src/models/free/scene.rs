@@ -127,11 +127,13 @@ pub struct FreeOutputSpec {
     pub slices: Vec<SliceSpec>,
     /// Format of results.csv with `all`: "csv" (default), "parquet" or "both".
     pub format: Option<crate::scene::TableFormat>,
+    /// Figure formats: any of "png", "svg" (default both; `[]` for none).
+    pub figures: Option<Vec<crate::output::figure::FigureFormat>>,
 }
 
 impl Default for FreeOutputSpec {
     fn default() -> Self {
-        FreeOutputSpec { dir: None, best: None, all: false, heatmaps: None, slices: vec![], format: None }
+        FreeOutputSpec { dir: None, best: None, all: false, heatmaps: None, slices: vec![], format: None, figures: None }
     }
 }
 
@@ -286,6 +288,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(FreeScene, Envelope)
             default_view: DefaultView::FirstTwoAtBest,
             slice_tables: true,
             format: sf.output.format.unwrap_or_default(),
+            figures: crate::scene::figures(&sf.output.figures),
         };
         let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
         let scene = FreeScene {

@@ -548,6 +548,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(Params, OutputSpec, 
             default_view: DefaultView::WholeIf2D,
             slice_tables: false,
             format: sf.output.format.unwrap_or_default(),
+            figures: crate::scene::figures(&sf.output.figures),
         };
         let env = Envelope::new(text, file, stem, sf.name.clone(), sf.description.clone(), sf.sweep.clone(), common, sf.run.clone())?;
         Ok((base, sf.output.clone(), env))

@@ -247,6 +247,8 @@ pub struct OutputSpec {
     pub slices: Vec<SliceSpec>,
     /// "csv" (default), "parquet" or "both".
     pub format: Option<crate::scene::TableFormat>,
+    /// Figure formats: any of "png", "svg" (default both; `[]` for none).
+    pub figures: Option<Vec<crate::output::figure::FigureFormat>>,
 }
 
 fn default_heatmaps() -> Vec<String> {
@@ -255,6 +257,6 @@ fn default_heatmaps() -> Vec<String> {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { dir: None, work: false, error_estimate: false, heatmaps: default_heatmaps(), slices: vec![], format: None }
+        OutputSpec { dir: None, work: false, error_estimate: false, heatmaps: default_heatmaps(), slices: vec![], format: None, figures: None }
     }
 }

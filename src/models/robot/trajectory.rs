@@ -1,13 +1,14 @@
 //! One case's trajectory (`softsweep simulate`): time, input, V_i, P_i and q_i over the
 //! evaluated steady cycle (or every cycle from rest) to trajectory.csv, and the volumes with
-//! the events and the contact and anchoring volumes marked to trajectory.png (as seed 000
+//! the events and the contact and anchoring volumes marked to trajectory.png and .svg (as seed 000
 //! Fig. 12).
 
 use super::scene::Params;
 use super::sim::{run_record, Outcome, Record, Sample};
 use crate::error::Error;
 use crate::model::Precision;
-use crate::output::{atomic::write_atomic, fmt_f64, plot};
+use crate::output::figure::{self as plot, FigureFormat};
+use crate::output::{atomic::write_atomic, fmt_f64};
 use std::path::{Path, PathBuf};
 
 /// Integrate the case `p` (validated) and record `samples` samples per cycle.
@@ -17,7 +18,7 @@ pub fn record(p: &Params, precision: Precision, samples: usize, all_cycles: bool
     run_record(&case.robot, &case.events, &case.solver, precision, record)
 }
 
-/// Write trajectory.csv and trajectory.png into `dir`; returns the CSV's path.
+/// Write trajectory.csv, trajectory.png and trajectory.svg into `dir`; returns the CSV's path.
 pub fn write(dir: &Path, scene_name: &str, p: &Params, o: &Outcome, samples: &[Sample], all_cycles: bool) -> Result<PathBuf, Error> {
     let n = p.n();
     std::fs::create_dir_all(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
@@ -59,7 +60,6 @@ pub fn write(dir: &Path, scene_name: &str, p: &Params, o: &Outcome, samples: &[S
         points_label: String::new(),
         marks: vec![],
     };
-    let cv = plot::line_plot(&lp);
-    write_atomic(&dir.join("trajectory.png"), |w| cv.write_png(w))?;
+    plot::save(&lp, dir, "trajectory", &FigureFormat::ALL)?;
     Ok(path)
 }

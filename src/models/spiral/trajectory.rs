@@ -7,7 +7,7 @@ use super::SpiralCase;
 use crate::error::Error;
 use crate::model::Precision;
 use crate::output::atomic::write_atomic;
-use crate::output::plot::{line_plot, LinePlot, Series};
+use crate::output::figure::{save, FigureFormat, LinePlot, Series};
 use std::path::{Path, PathBuf};
 
 /// One sample of a run (SI units: s, the scene's pressure unit is not used: MPa-free, Pa).
@@ -68,7 +68,7 @@ pub fn record(case: &SpiralCase, precision: Precision, samples: usize) -> Result
     Ok((r, out, at_impact))
 }
 
-/// Write trajectory.csv and trajectory.png into `dir`; returns the CSV's path.
+/// Write trajectory.csv, trajectory.png and trajectory.svg into `dir`; returns the CSV's path.
 pub fn write(dir: &Path, name: &str, case: &SpiralCase, samples: &[Sample], at_impact: &[[f64; 2]]) -> Result<PathBuf, Error> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
     let path = dir.join("trajectory.csv");
@@ -90,8 +90,6 @@ pub fn write(dir: &Path, name: &str, case: &SpiralCase, samples: &[Sample], at_i
         series.push(Series { label: "plate".into(), x: &face.0, y: &face.1 });
     }
     let lp = LinePlot { series, hlines: vec![], vlines: vec![], x_label: "x along the base tangent".into(), y_label: "y".into(), title: format!("{name}: tip path"), points: vec![], points_label: String::new(), marks: vec![] };
-    let png = dir.join("trajectory.png");
-    let cv = line_plot(&lp);
-    write_atomic(&png, |w| cv.write_png(w))?;
+    save(&lp, dir, "trajectory", &FigureFormat::ALL)?;
     Ok(path)
 }

@@ -1,5 +1,5 @@
 //! Outputs of `softsweep bench`: bench.csv (one row per configuration), bench.md (the same as
-//! a markdown table, with the machine, the reference and the peers), work-precision.png
+//! a markdown table, with the machine, the reference and the peers), work-precision.png and .svg
 //! (log-log: max |dJ_vol| against wall time per case, one line per method / precision /
 //! backend) and, with --peers, peers.csv.
 
@@ -24,7 +24,7 @@ fn sci(v: f64) -> String {
     }
 }
 
-/// Write bench.csv, bench.md, work-precision.png (and peers.csv) into `dir`.
+/// Write bench.csv, bench.md, work-precision.png and .svg (and peers.csv) into `dir`.
 pub fn write_all(dir: &Path, r: &BenchReport, adapter: Option<&str>) -> Result<Vec<String>, Error> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
     write_atomic(&dir.join("bench.csv"), |w| {
@@ -55,7 +55,7 @@ pub fn write_all(dir: &Path, r: &BenchReport, adapter: Option<&str>) -> Result<V
         }
         cw.flush()
     })?;
-    let mut files = vec!["bench.csv".to_string(), "bench.md".to_string(), "work-precision.png".to_string()];
+    let mut files = vec!["bench.csv".to_string(), "bench.md".to_string(), "work-precision.png".to_string(), "work-precision.svg".to_string()];
     write_atomic(&dir.join("bench.md"), |w| markdown(w, r, adapter))?;
     // Work-precision diagram: one series per family, points in ladder order.
     let mut fams: Vec<String> = vec![];
@@ -72,9 +72,14 @@ pub fn write_all(dir: &Path, r: &BenchReport, adapter: Option<&str>) -> Result<V
             (f.clone(), rows.iter().map(|x| if x.err.max_dj == 0.0 { 1e-16 } else { x.err.max_dj }).collect(), rows.iter().map(|x| x.s_per_case).collect())
         })
         .collect();
-    let series: Vec<crate::output::plot::Series> = data.iter().map(|(l, x, y)| crate::output::plot::Series { label: l.clone(), x, y }).collect();
-    let cv = crate::output::plot::log_log_plot(&series, "max |dJ_vol| vs reference", "wall s per case", &format!("work-precision: {}, {} cases", r.name, r.sample.len()));
-    write_atomic(&dir.join("work-precision.png"), |w| cv.write_png(w))?;
+    use crate::output::figure;
+    let plot = figure::LogLogPlot {
+        series: data.iter().map(|(l, x, y)| figure::Series { label: l.clone(), x, y }).collect(),
+        x_label: "max |ΔJ_vol| against the reference".into(),
+        y_label: "wall time per case (s)".into(),
+        title: format!("work-precision: {}, {} cases", r.name, r.sample.len()),
+    };
+    figure::save(&plot, dir, "work-precision", &figure::FigureFormat::ALL)?;
     if !r.peers.is_empty() {
         write_atomic(&dir.join("peers.csv"), |w| {
             let mut cw = csv::Writer::from_writer(w);

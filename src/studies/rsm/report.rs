@@ -10,7 +10,7 @@ use super::optimize::Optimum;
 use crate::error::Error;
 use crate::output::atomic::{write_atomic, write_json_atomic};
 use crate::output::{file_safe, fmt_f64};
-use crate::output::plot::{heatmap, line_plot, Heatmap, LinePlot, Series};
+use crate::output::figure::{save, FigureFormat, Heatmap, LinePlot, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -242,15 +242,12 @@ pub fn write(out: &Path, data: &Data, analyses: &[Analysis], optimum: Option<&Op
                 vlines: a.maximum_in_range.map(|(x, _)| vec![(x, format!("max {}", g(x)))]).unwrap_or_default(),
                 x_label: axis_label(f),
                 y_label: a.response.clone(),
-                title: format!("{}: {} fit, R2 {}", a.response, a.model, g(fit.r2())),
+                title: format!("{}: {} fit, R² {}", a.response, a.model, g(fit.r2())),
                 points,
                 points_label: "data".into(),
                 marks: vec![],
             };
-            let name = format!("fit-{}-{}.png", file_safe(&a.response), file_safe(&f.name));
-            let cv = line_plot(&lp);
-            write_atomic(&out.join(&name), |w| cv.write_png(w))?;
-            files.push(name);
+            files.extend(save(&lp, out, &format!("fit-{}-{}", file_safe(&a.response), file_safe(&f.name)), &FigureFormat::ALL)?);
             continue;
         }
         for i in 0..k {
@@ -276,6 +273,9 @@ pub fn write(out: &Path, data: &Data, analyses: &[Analysis], optimum: Option<&Op
                     values: &values,
                     xs: &xs,
                     ys: &ys,
+                    x_log: fa.log,
+                    y_log: fb.log,
+                    value_label: format!("{} ({} fit)", a.response, a.model),
                     x_label: axis_label(fa),
                     y_label: axis_label(fb),
                     title: if others.is_empty() { format!("{} ({} fit)", a.response, a.model) } else { format!("{} ({}), {}", a.response, a.model, others.join(", ")) },
@@ -284,10 +284,7 @@ pub fn write(out: &Path, data: &Data, analyses: &[Analysis], optimum: Option<&Op
                     marks,
                     marks_label: "design points".into(),
                 };
-                let name = format!("surface-{}-{}-{}.png", file_safe(&a.response), file_safe(&fa.name), file_safe(&fb.name));
-                let cv = heatmap(&hm);
-                write_atomic(&out.join(&name), |w| cv.write_png(w))?;
-                files.push(name);
+                files.extend(save(&hm, out, &format!("surface-{}-{}-{}", file_safe(&a.response), file_safe(&fa.name), file_safe(&fb.name)), &FigureFormat::ALL)?);
             }
         }
     }
