@@ -53,11 +53,11 @@ enum Cmd {
     /// coarse grid down to the scene's own (fine) grid; writes refine.csv and refine.json.
     Refine(refine::Args),
     /// Integrate one case and write its trajectory: a robot's (time, input, V_i, P_i, q_i) or a
-    /// spiral impact's (time, pressure, tip, tip speed, contact force; trajectory.png).
+    /// spiral impact's (time, pressure, tip, tip speed, contact force; trajectory.png and .svg).
     Simulate(simulate::Args),
     /// Measure the robot's speed-accuracy trade: every method, accuracy setting, precision and
     /// backend on a stratified sample of the scene against a tight reference; writes bench.csv,
-    /// bench.md and work-precision.png.
+    /// bench.md and work-precision.png and .svg.
     Bench(bench::Args),
     /// Robustness of one robot design: J_vol over seeded valve-coefficient errors (the seed
     /// tunes its valves to 2 %) and its sensitivity dJ/dlnK; writes robust.csv and robust.json.

@@ -34,7 +34,7 @@ pub struct Args {
     method: Option<String>,
 }
 
-/// A spiral impact case over time: trajectory.csv and trajectory.png.
+/// A spiral impact case over time: trajectory.csv, trajectory.png and trajectory.svg.
 fn spiral(a: &Args) -> Result<(), Error> {
     use crate::models::spiral::{trajectory, SpiralModel};
     let mut sw = Sweep::<SpiralModel>::load(a.scene.as_deref(), "softsweep simulate")?;

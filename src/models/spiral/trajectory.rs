@@ -1,6 +1,6 @@
 //! One impact case over time (`softsweep simulate` on a spiral impact scene): the tip's path,
 //! speed and the contact force sampled along the run, written as trajectory.csv with a figure of
-//! the path and the plate (trajectory.png), the seed's Fig. 8.
+//! the path and the plate (trajectory.png and .svg), the seed's Fig. 8.
 
 use super::rod::{simulate, Impact};
 use super::SpiralCase;

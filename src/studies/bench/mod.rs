@@ -8,7 +8,7 @@
 //! |dJ_vol| and event-time differences over the cases, and the fraction of cases whose status
 //! differs. The laminar transition pressure is a ladder of its own, reported as a *model*
 //! change (kind `model`), not as solver error. Outputs: bench.csv, bench.md and a log-log
-//! work-precision diagram, work-precision.png ([`report`]).
+//! work-precision diagram, work-precision.png and .svg ([`report`]).
 
 pub mod peers;
 pub mod report;
