@@ -94,6 +94,20 @@ pub struct Robot<T: Real, const N: usize> {
     b: [T; N],
     /// Scaled polynomial coefficients c_in / p_ref (index n-1), zero padded.
     c: [[T; MAX_ORDER]; N],
+    /// Expansion point of each accumulator's pressure on the current piece: the equilibrium
+    /// x*_i where P_i(x*_i) = u_ref, rounded to `T` (0 off a piece, or where the expansion is
+    /// off).
+    x0: [T; N],
+    /// Coefficients of P_i(x) - u_ref in powers of (x - x0_i) (index k-1 for the power k; no
+    /// constant term, so the pressure differences vanish exactly at the rounded equilibrium).
+    d: [[T; MAX_ORDER]; N],
+    /// The input level pressures are measured from on the current piece (scaled).
+    u_ref: T,
+    /// The pressure differences in f64 (set for f32 on the pure sqrt law): `d` and `x0` as
+    /// f64 in `d64`, `x064`.
+    wide: bool,
+    d64: [[f64; MAX_ORDER]; N],
+    x064: [f64; N],
     order: usize,
     /// 0 sqrt, 1 piecewise, 2 smooth.
     law: u8,
@@ -150,6 +164,12 @@ impl<T: Real, const N: usize> Robot<T, N> {
             a,
             b,
             c,
+            x0: [T::zero(); N],
+            d: c,
+            u_ref: T::zero(),
+            wide: false,
+            d64: [[0.0; MAX_ORDER]; N],
+            x064: [0.0; N],
             order,
             law: if pt > 0.0 { law } else { 0 },
             pt: pt_t,
@@ -166,6 +186,9 @@ impl<T: Real, const N: usize> Robot<T, N> {
     pub fn on(&self, span: &Span) -> Self {
         let s = 1.0 / self.p_ref;
         let mut r = *self;
+        if self.law == 0 && T::UNIT_ROUNDOFF > 1e-10 {
+            r.expand_at(if span.kind == 0 { (span.p[0] + span.p[1] * (span.t0 - span.p[2])) * s } else { span.p[0] * s });
+        }
         r.piece = Piece {
             kind: span.kind,
             p: if span.kind == 0 {
@@ -180,29 +203,102 @@ impl<T: Real, const N: usize> Robot<T, N> {
         r
     }
 
-    /// Scaled accumulator pressure of actuator i (eq. 3, Horner form).
+    /// Measure pressures on this piece from the level `u` (scaled): each accumulator's
+    /// polynomial is re-expanded in f64 around its equilibrium x*_i (P_i(x*_i) = u) rounded to
+    /// `T`, without its constant term. A pressure difference P_{i-1} - P_i (or u(t) - P_1) near
+    /// equilibrium is then formed from small terms with their full relative precision, where
+    /// the plain form subtracts two O(1) numbers and leaves their rounding, ~u_T, which the
+    /// sqrt law turns into flow noise of sqrt(u_T) (f32: 576,714 steps for a case f64 does in
+    /// 1,060, docs/PERFORMANCE.md). The model changes by moving the equilibrium onto the
+    /// rounded x*_i: a pressure change below |P'| ulp(x*) (f32: ~1e-8 p_ref). An accumulator
+    /// whose x* is not found keeps the plain form (u_ref = 0 for all then).
+    fn expand_at(&mut self, u: f64) {
+        let mut x0 = [0.0f64; N];
+        for (i, x) in x0.iter_mut().enumerate() {
+            let c: Vec<f64> = self.c[i][..self.order].iter().map(|v| v.f64()).collect();
+            match super::equations::solve_level(&c, u) {
+                Some(r) => *x = T::c(r).f64(),
+                None => return,
+            }
+        }
+        self.u_ref = T::c(u);
+        // Near the equilibrium the differences now carry their full relative precision, so the
+        // Jacobian's floor on |dP| can be f64's: the secant slope keeps landing the steps on
+        // the equilibrium down to ~1e-13 p_ref instead of stalling at 1e3 u_T ~ 6e-5 p_ref.
+        self.jac_floor = T::c(1e3 * f64::EPSILON / 2.0);
+        for (i, &xi) in x0.iter().enumerate() {
+            let c: Vec<f64> = self.c[i][..self.order].iter().map(|v| v.f64()).collect();
+            // t[0] = P(x0) ~ u_ref is dropped: the equilibrium moves onto the rounded x0.
+            let t = taylor(&c, xi);
+            self.x0[i] = T::c(xi);
+            self.x064[i] = xi;
+            self.d[i] = [T::zero(); MAX_ORDER];
+            self.d64[i] = [0.0; MAX_ORDER];
+            for (k, &tk) in t.iter().enumerate().skip(1) {
+                self.d[i][k - 1] = T::c(tk);
+                self.d64[i][k - 1] = tk;
+            }
+        }
+        self.wide = true;
+    }
+
+    /// The pressure differences across the valves, d_1 = u(t) - P_1(x_1) and
+    /// d_i = P_{i-1}(x_{i-1}) - P_i(x_i), each rounded once to `T`. With `wide` the pressures
+    /// and their differences are formed in f64 from the f64 expansion: two accumulators at
+    /// nearly equal pressures away from the input level (a large valve between them) no longer
+    /// leave the rounding of `T` (~6e-8 p_ref in f32) as their difference.
+    #[inline(always)]
+    pub fn diffs(&self, t: T, y: &[T; N]) -> [T; N] {
+        let mut d = [T::zero(); N];
+        if self.wide {
+            let mut up = self.piece.u(t).f64() - self.u_ref.f64();
+            for i in 0..N {
+                let e = y[i].f64() - self.x064[i];
+                let c = &self.d64[i];
+                let mut acc = 0.0;
+                for n in (0..self.order).rev() {
+                    acc = (acc + c[n]) * e;
+                }
+                d[i] = T::c(up - acc);
+                up = acc;
+            }
+        } else {
+            let mut up = self.u(t);
+            for i in 0..N {
+                let pi = self.p(i, y[i]);
+                d[i] = up - pi;
+                up = pi;
+            }
+        }
+        d
+    }
+
+    /// Scaled accumulator pressure of actuator i relative to the piece's level u_ref (eq. 3,
+    /// Horner form in x - x0_i; u_ref = 0 and x0 = 0 give the plain polynomial).
     #[inline(always)]
     pub fn p(&self, i: usize, x: T) -> T {
-        let c = &self.c[i];
+        let c = &self.d[i];
+        let e = x - self.x0[i];
         let mut acc = T::zero();
         for n in (0..self.order).rev() {
-            acc = (acc + c[n]) * x;
+            acc = (acc + c[n]) * e;
         }
         acc
     }
 
-    /// Scaled P and dP/dx of actuator i in one Horner pass.
+    /// Scaled P (relative to u_ref) and dP/dx of actuator i in one Horner pass.
     #[inline(always)]
     pub fn p_dp(&self, i: usize, x: T) -> (T, T) {
-        let c = &self.c[i];
-        // P(x) = x * Q(x), Q = c1 + c2 x + ...; P' = Q + x Q'.
+        let c = &self.d[i];
+        let e = x - self.x0[i];
+        // P(e) = e * Q(e), Q = d1 + d2 e + ...; P' = Q + e Q'.
         let mut q = T::zero();
         let mut dq = T::zero();
         for n in (0..self.order).rev() {
-            dq = dq * x + q;
-            q = q * x + c[n];
+            dq = dq * e + q;
+            q = q * e + c[n];
         }
-        (x * q, q + x * dq)
+        (e * q, q + e * dq)
     }
 
     /// phi(d) and dphi/dd together (the sqrt law shares one square root).
@@ -224,10 +320,11 @@ impl<T: Real, const N: usize> Robot<T, N> {
     /// Scaled dP/dx of actuator i.
     #[inline(always)]
     pub fn dp(&self, i: usize, x: T) -> T {
-        let c = &self.c[i];
+        let c = &self.d[i];
+        let e = x - self.x0[i];
         let mut acc = T::zero();
         for n in (0..self.order).rev() {
-            acc = acc * x + T::c(n as f64 + 1.0) * c[n];
+            acc = acc * e + T::c(n as f64 + 1.0) * c[n];
         }
         acc
     }
@@ -270,29 +367,28 @@ impl<T: Real, const N: usize> Robot<T, N> {
         }
     }
 
-    /// Scaled input u(t) on the current piece.
+    /// Scaled input u(t) on the current piece, relative to the level u_ref pressures are
+    /// measured from.
     #[inline(always)]
     pub fn u(&self, t: T) -> T {
-        self.piece.u(t)
+        self.piece.u(t) - self.u_ref
     }
 
     /// Pressures in Pa of every actuator at state y.
     pub fn pressures_pa(&self, y: &[T; N]) -> [f64; N] {
         let mut out = [0.0; N];
         for i in 0..N {
-            out[i] = self.p(i, y[i]).f64() * self.p_ref;
+            out[i] = (self.p(i, y[i]).f64() + self.u_ref.f64()) * self.p_ref;
         }
         out
     }
 
     /// Valve flows in m^3/s (q_i into actuator i) at time t and state y.
     pub fn flows(&self, t: T, y: &[T; N]) -> [f64; N] {
+        let d = self.diffs(t, y);
         let mut out = [0.0; N];
-        let mut up = self.u(t);
         for i in 0..N {
-            let pi = self.p(i, y[i]);
-            out[i] = self.kq[i] * self.phi(up - pi).f64();
-            up = pi;
+            out[i] = self.kq[i] * self.phi(d[i]).f64();
         }
         out
     }
@@ -307,7 +403,7 @@ impl<T: Real, const N: usize> Robot<T, N> {
         }
         v.push(self.pt.f64());
         v.push(self.inv_sqrt_pt.f64());
-        v.push(self.u(T::zero()).f64());
+        v.push(self.piece.u(T::zero()).f64());
         v.push(self.piece.du(T::zero()).f64());
         (v, self.order, self.law)
     }
@@ -319,19 +415,17 @@ impl<T: Real, const N: usize> Robot<T, N> {
 
     /// Input pressure in Pa at t.
     pub fn u_pa(&self, t: T) -> f64 {
-        self.u(t).f64() * self.p_ref
+        self.piece.u(t).f64() * self.p_ref
     }
 }
 
 impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
     #[inline(always)]
     fn rhs(&self, t: T, y: &[T; N]) -> [T; N] {
+        let d = self.diffs(t, y);
         let mut q = [T::zero(); N];
-        let mut up = self.u(t);
         for i in 0..N {
-            let pi = self.p(i, y[i]);
-            q[i] = self.phi(up - pi);
-            up = pi;
+            q[i] = self.phi(d[i]);
         }
         let mut f = [T::zero(); N];
         for i in 0..N {
@@ -355,10 +449,17 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
         // q_i = phi(P_{i-1} - P_i), g_i = phi'(P_{i-1} - P_i)
         let mut q = [T::zero(); N];
         let mut g = [T::zero(); N];
-        let mut up = self.u(t);
-        for i in 0..N {
-            (q[i], g[i]) = self.phi_dphi(up - p[i]);
-            up = p[i];
+        if self.wide {
+            let d = self.diffs(t, y);
+            for i in 0..N {
+                (q[i], g[i]) = self.phi_dphi(d[i]);
+            }
+        } else {
+            let mut up = self.u(t);
+            for i in 0..N {
+                (q[i], g[i]) = self.phi_dphi(up - p[i]);
+                up = p[i];
+            }
         }
         let mut f = [T::zero(); N];
         for i in 0..N {
@@ -383,11 +484,60 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
         let mut f = [T::zero(); N];
         let du = self.piece.du(t);
         if du != T::zero() {
-            let p0 = self.p(0, y[0]);
-            f[0] = self.a[0] * self.dphi(self.u(t) - p0) * du;
+            f[0] = self.a[0] * self.dphi(self.diffs(t, y)[0]) * du;
         }
         f
     }
+}
+
+/// Taylor coefficients of the polynomial sum_n c[n-1] x^n around x0: t[k] = P^(k)(x0) / k!,
+/// k = 0..=c.len().
+pub fn taylor(c: &[f64], x0: f64) -> Vec<f64> {
+    // Coefficients of P in powers of x (index = power), then repeated synthetic division.
+    let mut a: Vec<f64> = std::iter::once(0.0).chain(c.iter().copied()).collect();
+    let n = a.len();
+    for k in 0..n {
+        for j in (k + 1..n).rev() {
+            a[j - 1] += x0 * a[j];
+        }
+    }
+    a
+}
+
+/// The x with sum_n c[n-1] x^n = u nearest to 0 on the side of u's sign, by bisection on a
+/// bracket found by doubling from 0 (|x| <= 64) and Newton's polish; None without a sign
+/// change there.
+pub fn solve_level(c: &[f64], u: f64) -> Option<f64> {
+    let p = |x: f64| c.iter().rev().fold(0.0, |acc, cn| (acc + cn) * x) - u;
+    if u == 0.0 {
+        return Some(0.0);
+    }
+    let f0 = p(0.0);
+    for dir in [1.0, -1.0] {
+        let mut prev = 0.0;
+        let mut step = 1e-3;
+        while step <= 64.0 {
+            let x = dir * step;
+            if p(x).signum() != f0.signum() {
+                let (mut lo, mut hi) = (prev, x);
+                for _ in 0..200 {
+                    let m = 0.5 * (lo + hi);
+                    if m == lo || m == hi {
+                        break;
+                    }
+                    if p(m).signum() == f0.signum() {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
+                }
+                return Some(if p(lo).abs() <= p(hi).abs() { lo } else { hi });
+            }
+            prev = x;
+            step *= 2.0;
+        }
+    }
+    None
 }
 
 /// [`Robot::gpu_params`] for a runtime segment count, on one input piece; also returns the
@@ -483,6 +633,43 @@ mod tests {
             assert_eq!(f, r.rhs(0.0, &y));
             assert_eq!(j.diag, r.jacobian(0.0, &y).diag);
         }
+    }
+
+    #[test]
+    fn expansions_around_the_equilibrium_are_the_same_polynomial() {
+        let c = [1.60e5 / 83e3, 5.92e5 / 83e3, -11.14e5 / 83e3, 7.18e5 / 83e3];
+        let p = |x: f64| c.iter().rev().fold(0.0, |acc, cn| (acc + cn) * x);
+        let x0 = solve_level(&c, 1.0).unwrap();
+        assert!((p(x0) - 1.0).abs() < 1e-14 && x0 > 0.0 && x0 < 1.0, "x0 {x0}");
+        let t = taylor(&c, x0);
+        for &x in &[0.0, 0.1, x0, 0.37, 0.9] {
+            let e: f64 = x - x0;
+            let q = t.iter().rev().fold(0.0, |acc, tk| acc * e + tk);
+            assert!((q - p(x)).abs() < 1e-13, "x {x}: {q} vs {}", p(x));
+        }
+        assert_eq!(solve_level(&c, 0.0), Some(0.0));
+        assert_eq!(solve_level(&[1.0], -1e9), None, "no root within |x| <= 64");
+    }
+
+    /// In f32 the pressure differences vanish exactly at the piece's rounded equilibrium, and
+    /// near it they keep their relative precision (the plain form leaves ~1e-7 of noise).
+    #[test]
+    fn f32_differences_vanish_at_the_rounded_equilibrium() {
+        let p = params(FlowLaw::Sqrt);
+        let high = p.input.spans()[0];
+        let r = Robot::<f32, 3>::new(&p).on(&high);
+        let y = r.x0;
+        assert_eq!(r.diffs(0.0, &y), [0.0; 3]);
+        assert_eq!(r.rhs(0.0, &y), [0.0; 3]);
+        // One ulp off in actuator 1: d_1 = -P_1'(x*) ulp to a few digits, not rounding noise.
+        let mut y1 = y;
+        y1[0] = f32::from_bits(y[0].to_bits() + 1);
+        let d = r.diffs(0.0, &y1);
+        let want = -r.dp(0, y[0]) as f64 * (y1[0] as f64 - y[0] as f64);
+        assert!(((d[0] as f64) - want).abs() <= 1e-3 * want.abs(), "{} vs {want}", d[0]);
+        // Pressures in Pa are absolute again (the level added back).
+        let pa = r.pressures_pa(&y);
+        assert!((pa[0] - 83e3).abs() < 0.1, "{}", pa[0]);
     }
 
     #[test]

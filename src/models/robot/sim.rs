@@ -371,15 +371,20 @@ impl MassBalance {
     }
 }
 
-/// Tolerances no tighter than precision `T` can meet: rtol >= 32 u, atol >= 32 u * 1e-2
-/// (u = unit roundoff; for f32 rtol >= 1.9e-6). A tighter request would only shrink the step
-/// until it underflows.
+/// Tolerances no tighter than precision `T` can meet: rtol >= 32 u, atol >= 32 u * 1e-2 for
+/// DOPRI5, 16 u and 16 u * 1e-2 for the Rosenbrock methods (u = unit roundoff; for f32 rtol
+/// >= 1.9e-6 and 9.5e-7). A tighter request would only shrink the step until it underflows.
 pub fn clamp_tolerances<T: Real>(m: Method) -> Method {
     let rmin = 32.0 * T::UNIT_ROUNDOFF;
+    // The Rosenbrock methods go to 16 u: with the pressure differences formed around the
+    // equilibrium (Robot::diffs) their steps are no longer noise-bound there, and on the
+    // default sweep in f32 16 u gives max |dJ_vol| 3.1e-6 against f64 at 0.40x its steps, where
+    // 32 u gave 3.2e-5 (its error estimate lets event windows drift; docs/PERFORMANCE.md).
+    let rmin_ros = 16.0 * T::UNIT_ROUNDOFF;
     match m {
         Method::Dopri5 { rtol, atol } => Method::Dopri5 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
-        Method::Rodas3 { rtol, atol } => Method::Rodas3 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
-        Method::Rodas4 { rtol, atol } => Method::Rodas4 { rtol: rtol.max(rmin), atol: atol.max(rmin * 1e-2) },
+        Method::Rodas3 { rtol, atol } => Method::Rodas3 { rtol: rtol.max(rmin_ros), atol: atol.max(rmin_ros * 1e-2) },
+        Method::Rodas4 { rtol, atol } => Method::Rodas4 { rtol: rtol.max(rmin_ros), atol: atol.max(rmin_ros * 1e-2) },
         m => m,
     }
 }
