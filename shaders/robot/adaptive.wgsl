@@ -30,6 +30,8 @@ override INIT_N: u32;
 @group(0) @binding(0) var<storage, read> cases: array<REAL>;
 @group(0) @binding(1) var<storage, read_write> outs: array<REAL>;
 @group(0) @binding(2) var<storage, read_write> st: array<REAL>;
+// The cases still running (GpuContext::run_sliced): running[0] = their count, then their indices.
+@group(0) @binding(3) var<storage, read> running: array<u32>;
 
 const N: u32 = N_SEG;
 
@@ -302,7 +304,10 @@ fn initial_step(y0: array<REAL, N_SEG>, f0: array<REAL, N_SEG>, rtol: REAL, atol
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let kc = gid.x;
+    if (gid.x >= running[0]) {
+        return;
+    }
+    let kc = running[gid.x + 1u];
     if (kc >= arrayLength(&cases) / IN_STRIDE) {
         return;
     }

@@ -58,10 +58,15 @@ fn is_finite(x: REAL) -> bool {
 }
 
 @group(0) @binding(2) var<storage, read_write> st: array<REAL>;
+// The cases still running (GpuContext::run_sliced): running[0] = their count, then their indices.
+@group(0) @binding(3) var<storage, read> running: array<u32>;
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k = gid.x;
+    if (gid.x >= running[0]) {
+        return;
+    }
+    let k = running[gid.x + 1u];
     if (k >= arrayLength(&cases) / IN_STRIDE) {
         return;
     }

@@ -6,6 +6,8 @@
 @group(0) @binding(0) var<storage, read> rec: array<REAL>;
 @group(0) @binding(1) var<storage, read_write> outv: array<REAL>;
 @group(0) @binding(2) var<storage, read_write> st: array<REAL>;
+// The cases still running (GpuContext::run_sliced): running[0] = their count, then their indices.
+@group(0) @binding(3) var<storage, read> running: array<u32>;
 
 // The case's record base.
 var<private> rb: u32;

@@ -665,11 +665,15 @@ fn store(b: u32) {
 // dispatch (a step that does not fit alone ends the case with status 5).
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (!running_case(gid.x)) {
+    if (gid.x >= running[0]) {
         return;
     }
-    let sb = gid.x * ST_STRIDE;
-    let o = gid.x * OUT_STRIDE;
+    let kc = running[gid.x + 1u];
+    if (!running_case(kc)) {
+        return;
+    }
+    let sb = kc * ST_STRIDE;
+    let o = kc * OUT_STRIDE;
     let status = st[sb + ST_STATUS];
     let cur = u32(st[sb + ST_CUR]);
     let budget = u32(st[sb + ST_BUDGET]);

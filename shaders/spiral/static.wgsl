@@ -404,11 +404,15 @@ fn store(b: u32) {
 // shows no loop was cut; else halve the budget and retry from the same slot.
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (!running_case(gid.x)) {
+    if (gid.x >= running[0]) {
         return;
     }
-    let sb = gid.x * ST_STRIDE;
-    let o = gid.x * OUT_STRIDE;
+    let kc = running[gid.x + 1u];
+    if (!running_case(kc)) {
+        return;
+    }
+    let sb = kc * ST_STRIDE;
+    let o = kc * OUT_STRIDE;
     let cur = u32(st[sb + ST_CUR]);
     let budget = u32(st[sb + ST_BUDGET]);
     load(sb + ST_SLOTS + cur * SL_STRIDE);

@@ -256,8 +256,11 @@ impl GpuContext {
 
     /// Run a time-sliced kernel: bindings 0 = inputs (read), 1 = outputs (`out_len` values),
     /// 2 = per-case state (`state`, stride `st_stride`, status at `status_at`: < 0 while
-    /// running). Dispatches until every case has finished, reading the statuses back after
-    /// every `per_check` dispatches; at most `max_dispatches`.
+    /// running), 3 = the running cases (u32: their count, then their indices; invocation k
+    /// runs case running[k + 1]). Dispatches until every case has finished, reading the
+    /// statuses back after every `per_check` dispatches and compacting the running cases
+    /// into the first invocations, so that a workgroup is not held by lanes whose cases are
+    /// done (issue 18, part 3); at most `max_dispatches`.
     #[allow(clippy::too_many_arguments)]
     pub fn run_sliced(
         &self,
@@ -288,6 +291,12 @@ impl GpuContext {
         });
         let oread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: osize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let sread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: ssize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let mut active: Vec<u32> = std::iter::once(items).chain(0..items).collect();
+        let abuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(&active),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        });
         let layout = pipeline.get_bind_group_layout(0);
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
@@ -296,10 +305,12 @@ impl GpuContext {
                 wgpu::BindGroupEntry { binding: 0, resource: ibuf.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: obuf.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: sbuf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: abuf.as_entire_binding() },
             ],
         });
         let per_check = 4u64;
         let mut dispatched = 0u64;
+        let mut running = items;
         loop {
             let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
             let timer = self.timer(per_check as u32);
@@ -307,7 +318,7 @@ impl GpuContext {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: PassTimer::writes(&timer, k as u32) });
                 pass.set_pipeline(&pipeline);
                 pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups(items.div_ceil(64), 1, 1);
+                pass.dispatch_workgroups(running.div_ceil(64), 1, 1);
             }
             dispatched += per_check;
             PassTimer::resolve(&timer, &mut enc);
@@ -315,13 +326,17 @@ impl GpuContext {
             self.queue.submit([enc.finish()]);
             let st = read(&sread)?;
             self.collect(timer)?;
-            let running = st.chunks(st_stride).filter(|c| c[status_at] < 0.0).count();
+            active.truncate(1);
+            active.extend(st.chunks(st_stride).enumerate().filter(|(_, c)| c[status_at] < 0.0).map(|(k, _)| k as u32));
+            running = (active.len() - 1) as u32;
             if running == 0 {
                 break;
             }
             if dispatched >= max_dispatches {
                 return Err(GpuError::Readback(format!("{running} cases still running after {dispatched} dispatches")));
             }
+            active[0] = running;
+            self.queue.write_buffer(&abuf, 0, bytemuck::cast_slice(&active));
         }
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         enc.copy_buffer_to_buffer(&obuf, 0, &oread, 0, osize);
