@@ -216,7 +216,7 @@ impl<T: Real, const N: usize> Robot<T, N> {
         let mut x0 = [0.0f64; N];
         for (i, x) in x0.iter_mut().enumerate() {
             let c: Vec<f64> = self.c[i][..self.order].iter().map(|v| v.f64()).collect();
-            match super::equations::solve_level(&c, u) {
+            match solve_level(&c, u) {
                 Some(r) => *x = T::c(r).f64(),
                 None => return,
             }
