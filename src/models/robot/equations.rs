@@ -214,9 +214,12 @@ impl<T: Real, const N: usize> Robot<T, N> {
     /// whose x* is not found keeps the plain form (u_ref = 0 for all then).
     fn expand_at(&mut self, u: f64) {
         let mut x0 = [0.0f64; N];
-        for (i, x) in x0.iter_mut().enumerate() {
-            let c: Vec<f64> = self.c[i][..self.order].iter().map(|v| v.f64()).collect();
-            match solve_level(&c, u) {
+        let mut cs = [[0.0f64; MAX_ORDER]; N];
+        for ((x, ci), c) in x0.iter_mut().zip(cs.iter_mut()).zip(&self.c) {
+            for (to, from) in ci.iter_mut().zip(c) {
+                *to = from.f64();
+            }
+            match solve_level(&ci[..self.order], u) {
                 Some(r) => *x = T::c(r).f64(),
                 None => return,
             }
@@ -227,9 +230,8 @@ impl<T: Real, const N: usize> Robot<T, N> {
         // the equilibrium down to ~1e-13 p_ref instead of stalling at 1e3 u_T ~ 6e-5 p_ref.
         self.jac_floor = T::c(1e3 * f64::EPSILON / 2.0);
         for (i, &xi) in x0.iter().enumerate() {
-            let c: Vec<f64> = self.c[i][..self.order].iter().map(|v| v.f64()).collect();
             // t[0] = P(x0) ~ u_ref is dropped: the equilibrium moves onto the rounded x0.
-            let t = taylor(&c, xi);
+            let t = taylor(&cs[i][..self.order], xi);
             self.x0[i] = T::c(xi);
             self.x064[i] = xi;
             self.d[i] = [T::zero(); MAX_ORDER];

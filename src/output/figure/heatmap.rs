@@ -4,7 +4,7 @@
 //! are evenly spaced (or, for a log axis, evenly spaced in log10) gets ticks at round values
 //! between the cells, any other axis a tick under each labelled cell.
 
-use super::{colour, frame, put_text, put_text_up, text, with_note, DrawResult, Figure, HPos, TickedAxis, Ticks, VPos, BLACK, FAILED, FAILED_HATCH, LABEL_PX, TICK_PX, TITLE_PX, WHITE};
+use super::{colour, frame, square, put_text, put_text_up, text, with_note, DrawResult, Figure, HPos, TickedAxis, Ticks, VPos, BLACK, FAILED, FAILED_HATCH, LABEL_PX, TICK_PX, TITLE_PX, WHITE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -174,11 +174,6 @@ fn ring<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, at: (i32, i32), r: i3
     root.draw(&Circle::new(at, r, colour(BLACK).stroke_width(2)))?;
     root.draw(&Circle::new(at, r - 2, colour(WHITE).stroke_width(2)))?;
     root.draw(&Circle::new(at, r - 4, colour(BLACK).stroke_width(2)))
-}
-
-fn square<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, (x, y): (i32, i32), r: i32, fill: [u8; 3]) -> DrawResult<DB> {
-    root.draw(&Rectangle::new([(x - r, y - r), (x + r + 1, y + r + 1)], colour(BLACK).filled()))?;
-    root.draw(&Rectangle::new([(x - r + 2, y - r + 2), (x + r - 1, y + r - 1)], colour(fill).filled()))
 }
 
 impl Figure for Heatmap<'_> {

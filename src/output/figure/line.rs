@@ -2,7 +2,7 @@
 //! (the volumes of one case over its steady cycle, seed 000 Fig. 12; a fitted curve with its
 //! design runs), and log-log plots of point series (the bench's work-precision diagram).
 
-use super::{colour, frame, put_text, text, with_note, DrawResult, Figure, HPos, TickedAxis, Ticks, VPos, BLACK, GREY, GRID, LABEL_PX, PALETTE, TICK_PX, TITLE_PX, WHITE};
+use super::{colour, frame, square, put_text, text, with_note, DrawResult, Figure, HPos, TickedAxis, Ticks, VPos, BLACK, GREY, GRID, LABEL_PX, PALETTE, TICK_PX, TITLE_PX, WHITE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -55,11 +55,6 @@ struct Frame {
     top: i32,
     pw: i32,
     ph: i32,
-}
-
-fn square<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, (x, y): (i32, i32), r: i32, fill: [u8; 3]) -> DrawResult<DB> {
-    root.draw(&Rectangle::new([(x - r, y - r), (x + r + 1, y + r + 1)], colour(BLACK).filled()))?;
-    root.draw(&Rectangle::new([(x - r + 2, y - r + 2), (x + r - 1, y + r - 1)], colour(fill).filled()))
 }
 
 /// Axes, grid, title and labels common to both plots; returns the chart to draw data on.

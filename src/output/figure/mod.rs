@@ -430,6 +430,12 @@ pub fn put_text_up<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &str, a
     root.draw_text(s, &style, at)
 }
 
+/// A marker: a square of half-width `r` pixels around `at`, black-rimmed, filled with `fill`.
+pub fn square<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, (x, y): (i32, i32), r: i32, fill: [u8; 3]) -> DrawResult<DB> {
+    root.draw(&Rectangle::new([(x - r, y - r), (x + r + 1, y + r + 1)], colour(BLACK).filled()))?;
+    root.draw(&Rectangle::new([(x - r + 2, y - r + 2), (x + r - 1, y + r - 1)], colour(fill).filled()))
+}
+
 /// A rectangle's outline in pixel coordinates.
 pub fn frame<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, (x0, y0, x1, y1): (i32, i32, i32, i32), c: [u8; 3]) -> DrawResult<DB> {
     root.draw(&PathElement::new(vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)], colour(c)))
