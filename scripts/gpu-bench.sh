@@ -31,7 +31,7 @@ go() { # name scene args...
 }
 echo "## default sweep (sweeps/paper-valves.toml, rodas4 rtol 5e-8)"
 go default-gpu-f64 "" --backend gpu --precision f64
-go default-gpu-f32 "" --backend gpu --precision f32 --set laminar.pressure=0.1
+go default-gpu-f32 "" --backend gpu --precision f32
 go default-cpu-f64 "" --backend cpu --precision f64
 echo "## tube model (sweeps/seed002-bench.toml, 1,017,005 cases)"
 go tube-gpu-f64 sweeps/seed002-bench.toml --backend gpu --precision f64 --yes
@@ -40,11 +40,11 @@ go tube-cpu-f64 sweeps/seed002-bench.toml --backend cpu --precision f64 --yes
 if [ -n "${SKIP_4D:-}" ]; then exit 0; fi
 echo "## 4-D sweep (sweeps/bench-4d.toml, 1,000,000 cases)"
 go 4d-gpu-f64 sweeps/bench-4d.toml --backend gpu --precision f64
-go 4d-gpu-f32 sweeps/bench-4d.toml --backend gpu --precision f32 --set laminar.pressure=0.1
+go 4d-gpu-f32 sweeps/bench-4d.toml --backend gpu --precision f32
 if [ "${CPU_4D:-slice}" = full ]; then
   go 4d-cpu-f64 sweeps/bench-4d.toml --backend cpu --precision f64
 else
   go 4d-cpu-f64-slice sweeps/bench-4d.toml --backend cpu --precision f64 --set input.period=2.0
 fi
-echo "(f32 runs use the laminar law with p_t = 0.1 Pa: on the pure sqrt law f32 Rosenbrock steps are"
-echo " limited by rounding noise, about 500x the f64 steps; docs/PERFORMANCE.md.)"
+echo "(f32 runs are on the paper's pure sqrt law, with the double-f32 pressure differences of issue 18;"
+echo " softsweep refuses them on an adapter where double-f32 is not error-free: docs/PERFORMANCE.md.)"

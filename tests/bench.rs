@@ -81,7 +81,7 @@ fn bench_on_the_gpu_adds_gpu_rows_that_agree_with_the_reference() {
     for row in &r {
         assert_eq!(row["status_differ"], "0", "{row:?}");
         let dj: f64 = row["max_dj"].parse().unwrap();
-        // Tight f64 rung: solver error only; f32 rungs include the laminar model change.
+        // Tight f64 rung: its solver error only; the f32 rungs (pure law) their tolerance's.
         let bound = if row["precision"] == "f64" && row["setting"] == "rtol=1e-9" { 1e-8 } else { 1e-3 };
         assert!(dj <= bound, "{row:?}");
     }

@@ -289,13 +289,26 @@ fn pipelines_are_compiled_once_per_specialisation() {
     let cases = vec![c.clone(), c.clone()];
     assert_eq!(ctx.pipelines_compiled(), 0);
     let a = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases, false).unwrap();
-    assert_eq!(ctx.pipelines_compiled(), 1);
-    // Another batch of the same shape reuses the pipeline; another precision is another one.
+    // The kernel, and once per context the double-f32 check it relies on (f32, sqrt law).
+    assert_eq!(ctx.pipelines_compiled(), 2);
+    // Another batch of the same shape reuses the pipeline (and the check's result).
     let b = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases[..1], false).unwrap();
-    assert_eq!(ctx.pipelines_compiled(), 1);
+    assert_eq!(ctx.pipelines_compiled(), 2);
     assert_eq!(a[0].j_vol, b[0].j_vol);
     let mut d = c.clone();
     d.solver.method = softsweep::ode::Method::Dopri5 { rtol: 1e-6, atol: 1e-8 };
     softsweep::models::robot::gpu::run_dopri5(&ctx, &[d], false).unwrap();
-    assert_eq!(ctx.pipelines_compiled(), 2, "another METHOD override is another pipeline");
+    assert_eq!(ctx.pipelines_compiled(), 3, "another METHOD override is another pipeline");
+}
+
+/// The double-f32 arithmetic of the f32 pure-law kernels (shaders/ds.wgsl) is error-free on
+/// this adapter: TwoSum and Dekker's product exact on every input, pair sums and products
+/// within 2^-40 of f64.
+#[test]
+fn double_f32_is_error_free_on_the_adapter() {
+    let Some(ctx) = context() else { return };
+    let inputs = softsweep::gpu::ds::check_inputs();
+    let c = softsweep::gpu::ds::check(&ctx, &inputs).unwrap();
+    assert_eq!(c.items, inputs.len());
+    assert!(c.ok(), "{}: {c:?}", ctx.adapter);
 }

@@ -54,14 +54,14 @@ fn count() -> usize {
 /// Compare outcomes: statuses identical, J within `tj` (absolute) or `rj` (relative), event
 /// times within `tt`, except slow crossings: a nearly shut valve fills its actuator over
 /// seconds, and the same state error then moves the crossing further; at most 1 % of the events
-/// (at least one) may exceed `tt`, and none `tt` times the period (in s) for periods over 1 s. Returns the worst
+/// (at least one) may exceed `tt`, and none `slack tt` times the period (in s) for periods over 1 s. Returns the worst
 /// J and event differences.
 ///
 /// Statuses must be identical, except (f32 only, `borderline`) where one side ended at the
 /// cycle cap with a residual within a factor 1.5 of the steady-state tolerance (then which
 /// side of the threshold rounding puts the residual decides the status); at most 1 % of them.
 #[allow(clippy::too_many_arguments)]
-fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, steady_floor: f64) -> (f64, f64) {
+fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, slack: f64, steady_floor: f64) -> (f64, f64) {
     let (mut wj, mut wt) = (0.0f64, 0.0f64);
     let (mut events, mut beyond, mut borderline) = (0, 0, 0);
     for (k, ((c, g), r)) in cs.iter().zip(gpu).zip(cpu).enumerate() {
@@ -86,7 +86,7 @@ fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, r
                     if (a - b).abs() > tt {
                         beyond += 1;
                     }
-                    assert!((a - b).abs() <= tt * c.robot.input.period.max(1.0), "event {a} vs {b}; {}", what());
+                    assert!((a - b).abs() <= slack * tt * c.robot.input.period.max(1.0), "event {a} vs {b}; {}", what());
                 }
             }
         }
@@ -111,7 +111,7 @@ fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
         let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &cs, true).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         missing += cpu.iter().filter(|o| o.status == Status::EventMissing).count();
-        let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
+        let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0);
         eprintln!("f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
     }
     assert!(missing > n / 10, "the sample must include cases with missing events ({missing})");
@@ -120,9 +120,8 @@ fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
 #[test]
 fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
     let Some(ctx) = gpu_context() else { return };
-    // The f32 kernel on the laminar-regularised law (p_t = 10 Pa): on the pure sqrt law the f32
-    // Rosenbrock steps are limited by rounding noise in the error estimate (500x the f64 steps
-    // on the CPU as well; docs/PERFORMANCE.md), which makes 1,000 cases too slow for lavapipe.
+    // The f32 kernel on the laminar-regularised law (p_t = 10 Pa), against the CPU in f32 and
+    // in f64; the pure sqrt law in f32 (its own difference form) has the next test.
     let n = count();
     for (kind, seed) in [(WaveKind::Square, 3), (WaveKind::Trapezoid, 4)] {
         let cs = cases(n, FlowLaw::Piecewise { p_t: 10.0 }, kind, seed);
@@ -130,7 +129,7 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
         let cpu32: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
         let cpu64: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         // Against the CPU in f32 (same algorithm, same precision): statuses identical.
-        let (wj32, wt32) = compare(&format!("f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu32, 1e-6, 1e-3, 1e-4, 64.0 * f32::EPSILON as f64 / 2.0);
+        let (wj32, wt32) = compare(&format!("f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu32, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0);
         // Against the f64 reference, where both end with the same status (they need not: the
         // steady-state tolerance cannot be tighter than 64 u, 3.8e-6 in f32 against 1e-9 here):
         // J within 1e-3 relative or 1e-6 absolute; event times within 1e-4 s, except slow
@@ -166,6 +165,49 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
 }
 
 #[test]
+fn rodas4_f32_kernel_on_the_pure_law_matches_the_cpu_on_random_extreme_cases() {
+    let Some(ctx) = gpu_context() else { return };
+    // The paper's sqrt law in f32: each piece's expansion and the double-f32 differences
+    // (shaders/robot/diffs_wide.wgsl) against the CPU's f32 robot, which forms them in f64.
+    // Same algorithm, same precision: statuses identical (up to borderline residuals), J and
+    // event times as the laminar f32 test allows; the step counts close too. A case still
+    // drifting at the cycle cap (no_steady_state: narrow valves, f64 drifts alike, its state
+    // changing by 1e-5 to 1e-2 per cycle) has no settled cycle whose events could agree to
+    // rounding: there the status must agree. (Nor does its residual: one such case ends at
+    // 3.3e-5 on the GPU and 2.3e-3 on the CPU without acceleration, the other way round with
+    // it, and at 3.3e-5 on both with a 1e-3 Pa laminar region: the last cycle's change is not a
+    // settled quantity either.) The 1 % of event times beyond 1e-4 s may reach 1e-3 s (slack
+    // 10): on a 0.12 s trapezoid at 800 kPa through a 1.6e-12 valve, t_E differs by 5.1e-4 s,
+    // and RODAS4 in f64 at f32's tolerance (rtol 2e-6) is itself 6.3e-4 s off its tight value
+    // there (the sqrt law's singular start on the ramp), so the two f32 runs agree as closely
+    // as the tolerance determines that crossing.
+    let n = count() / 2;
+    for (kind, seed) in [(WaveKind::Square, 7), (WaveKind::Trapezoid, 8)] {
+        let all = cases(n, FlowLaw::Sqrt, kind, seed);
+        let gpu_all = softsweep::models::robot::gpu::run_rodas4(&ctx, &all, false).unwrap();
+        let cpu_all: Vec<Outcome> = all.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
+        let (mut cs, mut gpu, mut cpu) = (vec![], vec![], vec![]);
+        let mut drifting = 0;
+        for ((c, g), r) in all.iter().zip(gpu_all).zip(cpu_all) {
+            if r.status == Status::NoSteadyState && g.status == Status::NoSteadyState {
+                drifting += 1;
+            } else {
+                cs.push(c.clone());
+                gpu.push(g);
+                cpu.push(r);
+            }
+        }
+        // The sample's narrow valves leave about half its cases drifting in f64 as well.
+        assert!(cs.len() * 3 >= n, "only {} of {n} cases settle", cs.len());
+        let (wj, wt) = compare(&format!("pure law f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 10.0, 64.0 * f32::EPSILON as f64 / 2.0);
+        let (g, c): (u64, u64) = gpu.iter().zip(&cpu).map(|(g, c)| (g.stats.steps, c.stats.steps)).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let ratio = g as f64 / c as f64;
+        eprintln!("pure law f32 {kind:?}: {n} cases ({drifting} drifting at the cap), worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s, steps gpu/cpu {ratio:.3}");
+        assert!((0.9..=1.1).contains(&ratio), "{kind:?}: GPU f32 {g} steps against the CPU's {c}");
+    }
+}
+
+#[test]
 fn dopri5_kernel_matches_the_cpu_on_random_extreme_cases() {
     let Some(ctx) = gpu_context() else { return };
     // DOPRI5 is explicit: on the stiff sqrt law its steps are stability-bound (tens of thousands
@@ -176,12 +218,12 @@ fn dopri5_kernel_matches_the_cpu_on_random_extreme_cases() {
         if ctx.f64 {
             let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, true).unwrap();
             let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
-            let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 0.0);
+            let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0);
             eprintln!("dopri5 f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
         }
         let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, false).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
-        let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 64.0 * f32::EPSILON as f64 / 2.0);
+        let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0);
         eprintln!("dopri5 f32 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
     }
 }

@@ -48,16 +48,17 @@ fn layout_used(l: &Layout, wgsl: &str, what: &str) {
 }
 
 fn keys() -> Vec<BatchKey> {
-    [(1, 1, 2, 0), (3, 4, 2, 1), (8, 8, 4, 2), (2, 3, 4, 0)]
+    [(1, 1, 2, 0, false), (3, 4, 2, 1, false), (8, 8, 4, 2, false), (2, 3, 4, 0, false), (3, 4, 2, 0, true), (8, 8, 4, 0, true)]
         .into_iter()
-        .map(|(n, order, pieces, law)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2 })
+        .map(|(n, order, pieces, law, wide)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2, wide })
         .collect()
 }
 
 #[test]
 fn every_robot_kernel_specialisation_compiles_with_exactly_its_overrides() {
     for key in keys() {
-        for f64_ in [false, true] {
+        // The wide form is f32 only (its split masks f32 bits).
+        for f64_ in [false, true].into_iter().filter(|f| !(key.wide && *f)) {
             for method in softsweep::ode::MethodKind::ALL.into_iter().filter(|m| *m != softsweep::ode::MethodKind::Rodas3) {
                 let k = robot_gpu::kernel(&key, method, f64_);
                 assert_eq!(compile(&k), supplied(&k), "{} {key:?} method {method:?} f64 {f64_}", k.label);
@@ -81,17 +82,24 @@ fn every_free_kernel_specialisation_compiles_with_exactly_its_overrides() {
 #[test]
 fn the_kernels_use_every_field_the_host_declares() {
     let key = keys()[1];
-    let rk4 = format!("{}{}", robot_gpu::RK4_WGSL, robot_gpu::COMMON_WGSL);
-    let adaptive = format!("{}{}", robot_gpu::ADAPTIVE_WGSL, robot_gpu::COMMON_WGSL);
+    let rk4 = format!("{}{}{}", robot_gpu::RK4_WGSL, robot_gpu::COMMON_WGSL, robot_gpu::DIFFS_WGSL);
+    let adaptive = format!("{}{}{}", robot_gpu::ADAPTIVE_WGSL, robot_gpu::COMMON_WGSL, robot_gpu::DIFFS_WGSL);
     let rhs = format!("{}{}", robot_gpu::RHS_WGSL, robot_gpu::COMMON_WGSL);
     layout_used(&robot_gpu::rk4_input(&key), &rk4, "rk4 input");
     layout_used(&robot_gpu::output_layout(key.n, false), &rk4, "rk4 output");
     layout_used(&robot_gpu::rk4_state(key.n), &rk4, "rk4 state");
-    layout_used(&robot_gpu::piece_layout(), &rk4, "rk4 pieces");
+    layout_used(&robot_gpu::piece_layout(&key), &rk4, "rk4 pieces");
     layout_used(&robot_gpu::adaptive_input(&key), &adaptive, "adaptive input");
     layout_used(&robot_gpu::output_layout(key.n, true), &adaptive, "adaptive output");
     layout_used(&robot_gpu::adaptive_state(key.n), &adaptive, "adaptive state");
-    layout_used(&robot_gpu::piece_layout(), &adaptive, "adaptive pieces");
+    layout_used(&robot_gpu::piece_layout(&key), &adaptive, "adaptive pieces");
+    // The wide pieces' expansion fields, in both kernels.
+    let wide = keys()[4];
+    assert!(wide.wide);
+    for main in [robot_gpu::RK4_WGSL, robot_gpu::ADAPTIVE_WGSL] {
+        let text = format!("{main}{}{}", robot_gpu::COMMON_WGSL, robot_gpu::DIFFS_WIDE_WGSL);
+        layout_used(&robot_gpu::piece_layout(&wide), &text, "wide pieces");
+    }
     layout_used(&robot_gpu::rhs_input(key.n, key.order), &rhs, "rhs input");
     layout_used(&free_gpu::table_layout(), free_gpu::FREE_WGSL, "free table");
     layout_used(&free_gpu::output_layout(), free_gpu::FREE_WGSL, "free output");
@@ -104,6 +112,8 @@ fn no_placeholder_or_hand_written_offset_is_left_in_the_wgsl() {
         ("robot/rk4.wgsl", robot_gpu::RK4_WGSL),
         ("robot/adaptive.wgsl", robot_gpu::ADAPTIVE_WGSL),
         ("robot/rhs.wgsl", robot_gpu::RHS_WGSL),
+        ("robot/diffs.wgsl", robot_gpu::DIFFS_WGSL),
+        ("robot/diffs_wide.wgsl", robot_gpu::DIFFS_WIDE_WGSL),
         ("free/free.wgsl", free_gpu::FREE_WGSL),
     ];
     for (name, text) in files {

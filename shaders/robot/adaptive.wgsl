@@ -6,7 +6,7 @@
 // operation (ode::rosenbrock::adaptive, ode::explicit::adaptive), with Anderson-Bjorck
 // event location and sim::run_n's steady-state rules (stall rule, Anderson(1) acceleration).
 // src/models/robot/gpu.rs writes the prelude: REAL, N_SEG, NC, NP, the float constants
-// (ROOT_TOL, JAC_FLOOR and its square root, SECANT_BELOW, GAMMA, U_ROUND, TINY, MAX_REAL; a
+// (ROOT_TOL, JAC_FLOOR and JAC_FLOOR_WIDE with their square roots, SECANT_BELOW, GAMMA, U_ROUND, TINY, MAX_REAL; a
 // constant argument of a math function would be folded by naga's override pass, which has no
 // f64 math), the step functions
 // rosenbrock_step and explicit_step generated from ode::tableau, and the layouts IN (model
@@ -62,11 +62,9 @@ fn u_at(t: REAL) -> REAL {
 
 fn rhs(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var q: array<REAL, N_SEG>;
-    var up = u_at(t);
+    let d = diffs(u_at(t), y);
     for (var i = 0u; i < N; i = i + 1u) {
-        let p = pressure(i, y[i]);
-        q[i] = phi(up - p);
-        up = p;
+        q[i] = phi(d[i]);
     }
     var f: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
@@ -86,8 +84,9 @@ fn phi_dphi(d: REAL) -> vec2<REAL> {
     if (LAW == 0u) {
         let r = sqrt(ad);
         let q = select(r, -r, d < REAL(0.0));
-        let jf = REAL(JAC_FLOOR);
-        var rf = SQRT_JAC_FLOOR;
+        let wide = piece_expanded();
+        let jf = select(REAL(JAC_FLOOR), REAL(JAC_FLOOR_WIDE), wide);
+        var rf = select(SQRT_JAC_FLOOR, SQRT_JAC_FLOOR_WIDE, wide);
         if (ad >= jf) {
             rf = r;
         }
@@ -110,17 +109,6 @@ fn phi_dphi(d: REAL) -> vec2<REAL> {
     return vec2<REAL>(d / r, (REAL(0.5) * d * d + pt * pt) / (s * r));
 }
 
-// P and dP/dx of actuator i (model::robot::Robot::p_dp).
-fn p_dp(i: u32, x: REAL) -> vec2<REAL> {
-    var q = REAL(0.0);
-    var dq = REAL(0.0);
-    for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
-        dq = dq * x + q;
-        q = q * x + prm(IN_C + i * NC + u32(n));
-    }
-    return vec2<REAL>(x * q, q + x * dq);
-}
-
 struct FJ {
     f: array<REAL, N_SEG>,
     sub: array<REAL, N_SEG>,
@@ -139,12 +127,11 @@ fn rhs_jac(t: REAL, y: array<REAL, N_SEG>) -> FJ {
     }
     var q: array<REAL, N_SEG>;
     var g: array<REAL, N_SEG>;
-    var up = u_at(t);
+    let d = diffs(u_at(t), y);
     for (var i = 0u; i < N; i = i + 1u) {
-        let v = phi_dphi(up - p[i]);
+        let v = phi_dphi(d[i]);
         q[i] = v.x;
         g[i] = v.y;
-        up = p[i];
     }
     var r: FJ;
     for (var i = 0u; i < N; i = i + 1u) {
@@ -175,8 +162,7 @@ fn dfdt(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
         f[i] = REAL(0.0);
     }
     if (slope != REAL(0.0)) {
-        let p0 = pressure(0u, y[0]);
-        f[0] = prm(IN_A) * phi_dphi(u_at(t) - p0).y * slope;
+        f[0] = prm(IN_A) * phi_dphi(diffs(u_at(t), y)[0]).y * slope;
     }
     return f;
 }
@@ -369,6 +355,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var len = prm(pc + PC_LEN);
     u0 = prm(pc + PC_U0);
     slope = prm(pc + PC_SLOPE);
+    set_piece(pc);
     var inflate = prm(pc + PC_WINDOW) == REAL(0.0);
     var fj: FJ;
     var ft: array<REAL, N_SEG>;
@@ -390,6 +377,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             len = prm(pc + PC_LEN);
             u0 = prm(pc + PC_U0);
             slope = prm(pc + PC_SLOPE);
+            set_piece(pc);
             inflate = prm(pc + PC_WINDOW) == REAL(0.0);
             t = REAL(0.0);
             if (METHOD == 0u) {

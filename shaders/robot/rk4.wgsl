@@ -35,11 +35,9 @@ fn prm(k: u32) -> REAL {
 
 fn rhs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var q: array<REAL, N_SEG>;
-    var up = u;
+    let d = diffs(u, y);
     for (var i = 0u; i < N; i = i + 1u) {
-        let p = pressure(i, y[i]);
-        q[i] = phi(up - p);
-        up = p;
+        q[i] = phi(d[i]);
     }
     var f: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
@@ -116,6 +114,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let len = prm(pc + PC_LEN);
         let u0 = prm(pc + PC_U0);
         let slope = prm(pc + PC_SLOPE);
+        set_piece(pc);
         let inflate = prm(pc + PC_WINDOW) == REAL(0.0);
         let nn = max(ceil(len / dt - REAL(1e-9)), REAL(1.0));
         let ns = u32(nn);

@@ -3,7 +3,7 @@
 
 use super::{to_bytes, Binding, GpuError, Kernel};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Timestamp queries of some compute passes (begin and end of each).
 struct PassTimer {
@@ -40,6 +40,8 @@ pub struct GpuContext {
     cache: Mutex<HashMap<u64, Arc<wgpu::ComputePipeline>>>,
     /// Pipelines compiled so far (cache misses).
     compiled: Mutex<usize>,
+    /// The double-f32 check's result on this adapter, once run.
+    ds: OnceLock<super::ds::DsCheck>,
     /// Adapter name.
     pub adapter: String,
     /// Whether f64 shaders can run.
@@ -78,7 +80,7 @@ impl GpuContext {
             let f = fault.clone();
             device.set_device_lost_callback(move |reason, msg| record(&f, format!("GPU device lost ({reason:?}): {msg}")));
         }
-        Ok(GpuContext { timestamps, kernel_ns: Mutex::new(0.0), device, queue, fault, cache: Mutex::new(HashMap::new()), compiled: Mutex::new(0), adapter: name, f64 })
+        Ok(GpuContext { timestamps, kernel_ns: Mutex::new(0.0), device, queue, fault, cache: Mutex::new(HashMap::new()), compiled: Mutex::new(0), ds: OnceLock::new(), adapter: name, f64 })
     }
 
     /// The recorded fault, if any, as an error.
@@ -200,6 +202,17 @@ impl GpuContext {
             *k += ns;
         }
         Ok(())
+    }
+
+    /// Whether double-f32 arithmetic (shaders/ds.wgsl) is error-free on this adapter:
+    /// [`super::ds::check`] on its inputs, run once per context. A kernel that needs it is
+    /// refused where it is not, rather than run with f32's rounding in its place.
+    pub fn double_f32(&self) -> Result<super::ds::DsCheck, GpuError> {
+        if let Some(c) = self.ds.get() {
+            return Ok(*c);
+        }
+        let c = super::ds::check(self, &super::ds::check_inputs())?;
+        Ok(*self.ds.get_or_init(|| c))
     }
 
     /// GPU time of all dispatches so far, in s, measured with timestamp queries; None when the

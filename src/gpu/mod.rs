@@ -8,6 +8,7 @@
 //! over a per-case state ([`GpuContext::run_sliced`]).
 
 mod context;
+pub mod ds;
 mod layout;
 mod pipeline;
 

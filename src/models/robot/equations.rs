@@ -15,6 +15,10 @@ pub const MAX_ORDER: usize = 8;
 /// default sweep: 100x fewer steps on large-K cases, J_vol unchanged to 1e-9 (docs/MODEL.md).
 pub const SECANT_BELOW: f64 = 1e-6;
 
+/// The Jacobian's floor on |dP| (scaled) on a piece whose differences are formed from its
+/// expansion (`Robot::expand_at`): f64's 1e3 u, whatever the precision.
+pub const WIDE_JAC_FLOOR: f64 = 1e3 * f64::EPSILON / 2.0;
+
 /// Orifice flow law.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "law", rename_all = "lowercase")]
@@ -228,7 +232,7 @@ impl<T: Real, const N: usize> Robot<T, N> {
         // Near the equilibrium the differences now carry their full relative precision, so the
         // Jacobian's floor on |dP| can be f64's: the secant slope keeps landing the steps on
         // the equilibrium down to ~1e-13 p_ref instead of stalling at 1e3 u_T ~ 6e-5 p_ref.
-        self.jac_floor = T::c(1e3 * f64::EPSILON / 2.0);
+        self.jac_floor = T::c(WIDE_JAC_FLOOR);
         for (i, &xi) in x0.iter().enumerate() {
             // t[0] = P(x0) ~ u_ref is dropped: the equilibrium moves onto the rounded x0.
             let t = taylor(&cs[i][..self.order], xi);
@@ -410,6 +414,16 @@ impl<T: Real, const N: usize> Robot<T, N> {
         (v, self.order, self.law)
     }
 
+    /// The current piece's expansion (set by [`Robot::on`] for f32 on the pure sqrt law), for
+    /// the GPU kernels that form the differences as the CPU does (shaders/robot/diffs_wide.wgsl).
+    pub fn expansion(&self) -> Option<Expansion> {
+        self.wide.then(|| Expansion {
+            u_ref: self.u_ref.f64(),
+            x0: self.x064.to_vec(),
+            d: self.d64.iter().map(|c| c[..self.order].to_vec()).collect(),
+        })
+    }
+
     /// Kind of the current input piece (0 linear, 1 sine).
     pub fn piece_kind(&self) -> u8 {
         self.piece.kind
@@ -542,26 +556,57 @@ pub fn solve_level(c: &[f64], u: f64) -> Option<f64> {
     None
 }
 
-/// [`Robot::gpu_params`] for a runtime segment count, on one input piece; also returns the
-/// piece kind.
+/// One piece's re-expansion of the accumulator pressures (see `Robot::expand_at`): the level
+/// pressures are measured from, each accumulator's expansion point x0_i (rounded to f32) and
+/// the f64 coefficients of P_i(x) - u_ref in powers of (x - x0_i) (index k-1 for the power k).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expansion {
+    /// The level (scaled, rounded to f32).
+    pub u_ref: f64,
+    /// Expansion points.
+    pub x0: Vec<f64>,
+    /// Coefficients, one row per accumulator.
+    pub d: Vec<Vec<f64>>,
+}
+
+/// Call `$f::<$T, N>(args)` with the const segment count N equal to the runtime `$n` (1..=8).
+macro_rules! dispatch_n {
+    ($n:expr, $T:ty, $f:ident, $($arg:expr),*) => {
+        match $n {
+            1 => $f::<$T, 1>($($arg),*),
+            2 => $f::<$T, 2>($($arg),*),
+            3 => $f::<$T, 3>($($arg),*),
+            4 => $f::<$T, 4>($($arg),*),
+            5 => $f::<$T, 5>($($arg),*),
+            6 => $f::<$T, 6>($($arg),*),
+            7 => $f::<$T, 7>($($arg),*),
+            8 => $f::<$T, 8>($($arg),*),
+            _ => unreachable!("segment count is validated to 1..=8"),
+        }
+    };
+}
+pub(crate) use dispatch_n;
+
+fn expansion_n<T: Real, const N: usize>(p: &RobotParams, span: &Span) -> Option<Expansion> {
+    Robot::<T, N>::new(p).on(span).expansion()
+}
+
+/// The expansion an f32 robot uses on one input piece ([`Robot::expansion`]) for a runtime
+/// segment count; None where the plain differences are used (another law, or no level found).
+pub fn f32_expansion_on(p: &RobotParams, span: &Span) -> Option<Expansion> {
+    dispatch_n!(p.n(), f32, expansion_n, p, span)
+}
+
+fn gpu_params_n<T: Real, const N: usize>(p: &RobotParams, span: &Span) -> (Vec<f64>, usize, u8, u8) {
+    let r = Robot::<T, N>::new(p).on(span);
+    let (v, o, l) = r.gpu_params();
+    (v, o, l, r.piece_kind())
+}
+
+/// [`Robot::gpu_params`] (f64) for a runtime segment count, on one input piece; also returns
+/// the piece kind.
 pub fn gpu_params_on(p: &RobotParams, span: &Span) -> (Vec<f64>, usize, u8, u8) {
-    macro_rules! on {
-        ($n:literal) => {{
-            let r = Robot::<f64, $n>::new(p).on(span);
-            let (v, o, l) = r.gpu_params();
-            (v, o, l, r.piece_kind())
-        }};
-    }
-    match p.n() {
-        1 => on!(1),
-        2 => on!(2),
-        3 => on!(3),
-        4 => on!(4),
-        5 => on!(5),
-        6 => on!(6),
-        7 => on!(7),
-        _ => on!(8),
-    }
+    dispatch_n!(p.n(), f64, gpu_params_n, p, span)
 }
 
 #[cfg(test)]

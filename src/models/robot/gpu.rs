@@ -1,17 +1,20 @@
 //! The robot's GPU kernels (shaders/robot/): whole cases with fixed-step RK4 (`rk4.wgsl`) and
 //! adaptive RODAS4 or DOPRI5 (`adaptive.wgsl`, METHOD 0 / 1), one invocation per case,
 //! time-sliced across dispatches, and the right-hand side alone (`rhs.wgsl`), all with the
-//! model functions of `common.wgsl`. This module owns their buffer layouts ([`Layout`]s
+//! model functions of `common.wgsl`; the two case kernels form the pressure differences with
+//! `diffs.wgsl`, or for f32 on the pure sqrt law with `diffs_wide.wgsl` (each piece's
+//! expansion, double-f32, as the CPU's f32 robot does). This module owns their buffer layouts ([`Layout`]s
 //! emitted into the prelude), packs the cases, specialises the kernels (prelude: precision,
 //! sizes, float constants, the step functions generated from ode::tableau; overrides: flow
 //! law, event roles, min_cycles, step budget, method, controller exponents) and decodes the
 //! outcomes with the CPU's messages. Every kernel is checked against the CPU reference in
 //! tests/gpu.rs and tests/gpu_parity.rs.
 
-use super::equations::{gpu_params_on, SECANT_BELOW};
+use super::equations::{f32_expansion_on, gpu_params_on, SECANT_BELOW, WIDE_JAC_FLOOR};
 use super::input::Window;
 use super::scene::Case;
 use super::sim::{clamp_tolerances, outcome_from, CycleRecord, Outcome, Status};
+use crate::gpu::ds::DS_WGSL;
 use crate::gpu::{literal, unit_roundoff, Binding, GpuContext, GpuError, Kernel, Layout, Prelude};
 use crate::ode::tableau::{ExplicitTableau, RosenbrockTableau, DOPRI5, RK4, RODAS4};
 use crate::ode::{dyadic, Method, MethodKind, Stats, DYADIC_BITS};
@@ -22,6 +25,10 @@ pub const COMMON_WGSL: &str = include_str!("../../../shaders/robot/common.wgsl")
 pub const RK4_WGSL: &str = include_str!("../../../shaders/robot/rk4.wgsl");
 /// Adaptive RODAS4 / DOPRI5 kernel.
 pub const ADAPTIVE_WGSL: &str = include_str!("../../../shaders/robot/adaptive.wgsl");
+/// The pressure differences across the valves: plain (every law and precision but the one below).
+pub const DIFFS_WGSL: &str = include_str!("../../../shaders/robot/diffs.wgsl");
+/// The pressure differences of the f32 pure law from each piece's expansion, in double-f32.
+pub const DIFFS_WIDE_WGSL: &str = include_str!("../../../shaders/robot/diffs_wide.wgsl");
 /// Right-hand side kernel.
 pub const RHS_WGSL: &str = include_str!("../../../shaders/robot/rhs.wgsl");
 
@@ -47,6 +54,18 @@ pub struct BatchKey {
     pub roles: [usize; 3],
     /// Fewest cycles before a steady state.
     pub min_cycles: u32,
+    /// The pieces carry the f32 pure law's re-expansion (Robot::expansion) and the kernels form
+    /// the pressure differences in double-f32 (shaders/robot/diffs_wide.wgsl); false: the
+    /// plain differences (shaders/robot/diffs.wgsl).
+    pub wide: bool,
+}
+
+impl BatchKey {
+    /// Whether a batch in this precision and law forms its differences as the CPU's f32 pure
+    /// law does (Robot::on).
+    pub fn wide_for(f64_: bool, law: u8) -> bool {
+        !f64_ && law == 0
+    }
 }
 
 /// The model parameters at the head of every kernel's input record: a_i, b_i, the scaled
@@ -56,9 +75,24 @@ fn model_fields(n: usize, order: usize) -> Layout {
 }
 
 /// One input piece of a cycle: length (s), input at its start and slope (scaled), window
-/// (0 inflate, 1 deflate).
-pub fn piece_layout() -> Layout {
-    Layout::new("PC").field("len", 1).field("u0", 1).field("slope", 1).field("window", 1)
+/// (0 inflate, 1 deflate); with `wide` also the piece's expansion (Robot::expansion): whether
+/// it has one (1) or uses the plain differences (0), the level u_ref, the expansion points x0
+/// and the coefficients in two f32 halves, dh (the f32 rounding, as the CPU's f32 robot holds
+/// them) and dl (the rest of the f64 value).
+pub fn piece_layout(k: &BatchKey) -> Layout {
+    let l = Layout::new("PC").field("len", 1).field("u0", 1).field("slope", 1).field("window", 1);
+    if k.wide {
+        l.field("expanded", 1).field("uref", 1).field("x0", k.n).field("dh", k.n * k.order).field("dl", k.n * k.order)
+    } else {
+        l
+    }
+}
+
+/// The end of every case kernel's input record: with `wide` the run-time 1.0 of the
+/// double-f32 sums (ds_one, shaders/ds.wgsl's DS_ONE), then the pieces.
+fn with_pieces(l: Layout, k: &BatchKey) -> Layout {
+    let l = if k.wide { l.field("ds_one", 1) } else { l };
+    l.field("pieces", piece_layout(k).stride() * k.pieces)
 }
 
 /// Per-case input of the RK4 kernel.
@@ -67,7 +101,7 @@ pub fn rk4_input(k: &BatchKey) -> Layout {
     for f in ["dt", "cycles", "steady_tol", "max_cycles", "max_steps", "x_anchor", "x_contact"] {
         l = l.field(f, 1);
     }
-    l.field("pieces", 4 * k.pieces)
+    with_pieces(l, k)
 }
 
 /// Per-case input of the adaptive kernel.
@@ -76,7 +110,7 @@ pub fn adaptive_input(k: &BatchKey) -> Layout {
     for f in ["rtol", "atol", "cycles", "steady_tol", "stall_tol", "max_cycles", "max_steps", "x_anchor", "x_contact", "accelerate"] {
         l = l.field(f, 1);
     }
-    l.field("pieces", 4 * k.pieces)
+    with_pieces(l, k)
 }
 
 /// Per-case output: events (t, x_extender; t < 0 not found) for t_B, t_C, t_E, t_F, the range
@@ -203,7 +237,7 @@ pub fn explicit_step(tab: &ExplicitTableau, f64_: bool) -> String {
 /// METHOD 0 and 1), specialised.
 pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     let u = unit_roundoff(f64_);
-    let mut p = Prelude::new(f64_).uint("N_SEG", key.n).uint("NC", key.order).uint("NP", key.pieces).real("ROOT_TOL", 4.0 * u).layout(&piece_layout());
+    let mut p = Prelude::new(f64_).uint("N_SEG", key.n).uint("NC", key.order).uint("NP", key.pieces).real("ROOT_TOL", 4.0 * u).layout(&piece_layout(key));
     let (label, file, budget) = if method == MethodKind::Rk4 {
         p = p.layout(&rk4_input(key)).layout(&output_layout(key.n, false)).layout(&rk4_state(key.n));
         let t = RK4;
@@ -222,13 +256,18 @@ pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
             .real("JAC_FLOOR", 1e3 * u)
             // sqrt in the kernel's precision, as the CPU takes it (Robot::phi_dphi).
             .real("SQRT_JAC_FLOOR", if f64_ { (1e3 * u).sqrt() } else { ((1e3 * u) as f32).sqrt() as f64 })
+            // On an expanded piece the differences carry f64's relative precision, and so
+            // does the floor (Robot::expand_at); f32 only.
+            .real("JAC_FLOOR_WIDE", WIDE_JAC_FLOOR)
+            .real("SQRT_JAC_FLOOR_WIDE", (WIDE_JAC_FLOOR as f32).sqrt() as f64)
             .real("SECANT_BELOW", SECANT_BELOW)
             .real("GAMMA", RODAS4.gamma)
             .code(&rosenbrock_step(&RODAS4, f64_))
             .code(&explicit_step(&DOPRI5, f64_));
         ("robot_adaptive", ADAPTIVE_WGSL, RODAS_BUDGET)
     };
-    let mut k = Kernel::new(label, &p, &[file, COMMON_WGSL])
+    let files: &[&str] = if key.wide { &[file, COMMON_WGSL, DIFFS_WIDE_WGSL, DS_WGSL] } else { &[file, COMMON_WGSL, DIFFS_WGSL] };
+    let mut k = Kernel::new(label, &p, files)
         .constant("LAW", key.law as u32)
         .constant("FRONT", key.roles[0] as u32)
         .constant("EXT", key.roles[1] as u32)
@@ -251,41 +290,86 @@ pub fn rhs_kernel(n: usize, order: usize, law: u8, f64_: bool) -> Kernel {
     Kernel::new("robot_rhs", &p, &[RHS_WGSL, COMMON_WGSL]).constant("LAW", law as u32)
 }
 
-/// One case's model parameters (the `a`..`pt_isqrt` fields), its pieces and its batch key.
-fn pack_robot(c: &Case) -> Result<(Vec<f64>, Vec<f64>, BatchKey), GpuError> {
+/// Refuse a wide batch (f32, pure law) on an adapter whose f32 arithmetic breaks the
+/// double-f32 differences.
+fn require_double_f32(ctx: &GpuContext, key: &BatchKey) -> Result<(), GpuError> {
+    if !key.wide {
+        return Ok(());
+    }
+    let c = ctx.double_f32()?;
+    if c.ok() {
+        Ok(())
+    } else {
+        Err(GpuError::Unsupported(format!(
+            "f32 on the pure sqrt law needs error-free double-f32 sums and products, and {} gives {} inexact sums and {} inexact products of {} (largest pair error {:.1e}); use --precision f64, the CPU backend, or a regularised orifice law",
+            ctx.adapter, c.inexact_sums, c.inexact_products, c.items, c.worst_relative
+        )))
+    }
+}
+
+/// One case's model parameters (the `a`..`pt_isqrt` fields), its pieces and its batch key,
+/// for a kernel in f64 or f32.
+fn pack_robot(c: &Case, f64_: bool) -> Result<(Vec<f64>, Vec<f64>, BatchKey), GpuError> {
     let spans = c.robot.input.spans();
+    let n = c.robot.n();
+    let Some(first) = spans.first() else { return Err(GpuError::Unsupported("an input without pieces".into())) };
+    let (v, order, law, _) = gpu_params_on(&c.robot, first);
+    let key = BatchKey {
+        n,
+        order,
+        law,
+        pieces: spans.len(),
+        roles: [c.events.front, c.events.extender, c.events.rear],
+        min_cycles: c.solver.min_cycles,
+        wide: BatchKey::wide_for(f64_, law),
+    };
+    let head = v[..v.len() - 2].to_vec();
+    let c_at = 2 * n;
+    let pl = piece_layout(&key);
     let mut pieces = vec![];
-    let mut head = None;
-    let pl = piece_layout();
     for sp in &spans {
-        let (v, order, law, kind) = gpu_params_on(&c.robot, sp);
+        let (v, _, _, kind) = gpu_params_on(&c.robot, sp);
         if kind != 0 {
             return Err(GpuError::Unsupported("sine inputs (transcendentals in f64 shaders)".into()));
         }
         let len = v.len();
-        if head.is_none() {
-            head = Some((v[..len - 2].to_vec(), order, law));
-        }
         let mut rec = vec![0.0; pl.stride()];
         rec[pl.at("len")] = sp.t1 - sp.t0;
         rec[pl.at("u0")] = v[len - 2];
         rec[pl.at("slope")] = v[len - 1];
         rec[pl.at("window")] = if sp.window == Window::Inflate { 0.0 } else { 1.0 };
+        if key.wide {
+            let (dh, dl) = (pl.at("dh"), pl.at("dl"));
+            match f32_expansion_on(&c.robot, sp) {
+                Some(e) => {
+                    rec[pl.at("expanded")] = 1.0;
+                    rec[pl.at("uref")] = e.u_ref;
+                    rec[pl.at("x0")..pl.at("x0") + n].copy_from_slice(&e.x0);
+                    for (i, row) in e.d.iter().enumerate() {
+                        for (m, &x) in row.iter().enumerate() {
+                            let hi = x as f32 as f64;
+                            rec[dh + i * order + m] = hi;
+                            rec[dl + i * order + m] = x - hi;
+                        }
+                    }
+                }
+                // The plain differences on this piece: the polynomial itself around 0.
+                None => rec[dh..dh + n * order].copy_from_slice(&v[c_at..c_at + n * order]),
+            }
+        }
         pieces.extend(rec);
     }
-    let (hv, order, law) = head.ok_or_else(|| GpuError::Unsupported("an input without pieces".into()))?;
-    let key = BatchKey { n: c.robot.n(), order, law, pieces: spans.len(), roles: [c.events.front, c.events.extender, c.events.rear], min_cycles: c.solver.min_cycles };
-    Ok((hv, pieces, key))
+    Ok((head, pieces, key))
 }
 
 /// Pack a batch: per case a record of `layout(key)` with the model fields, `solver(case)`
 /// (name, value pairs) and the pieces; all cases must share one [`BatchKey`].
-fn pack_batch(cases: &[Case], layout: fn(&BatchKey) -> Layout, solver: impl Fn(&Case) -> Result<Vec<(&'static str, f64)>, GpuError>) -> Result<(Vec<f64>, BatchKey, Layout), GpuError> {
+fn pack_batch(cases: &[Case], f64_: bool, layout: fn(&BatchKey) -> Layout, solver: impl Fn(&Case) -> Result<Vec<(&'static str, f64)>, GpuError>) -> Result<(Vec<f64>, BatchKey, Layout), GpuError> {
     let mut flat = vec![];
     let mut shape: Option<(BatchKey, Layout)> = None;
     for c in cases {
         let block = solver(c)?;
-        let (hv, pieces, key) = pack_robot(c)?;
+        let (hv, pieces, key) = pack_robot(c, f64_)?;
         let (k0, l) = shape.get_or_insert_with(|| (key, layout(&key)));
         if *k0 != key {
             return Err(GpuError::Unsupported("cases of one GPU batch must share segments, order, law, input shape, roles and min_cycles".into()));
@@ -294,6 +378,9 @@ fn pack_batch(cases: &[Case], layout: fn(&BatchKey) -> Layout, solver: impl Fn(&
         rec[..hv.len()].copy_from_slice(&hv);
         for (name, v) in block {
             rec[l.at(name)] = v;
+        }
+        if key.wide {
+            rec[l.at("ds_one")] = 1.0;
         }
         let p0 = l.at("pieces");
         rec[p0..p0 + pieces.len()].copy_from_slice(&pieces);
@@ -361,7 +448,7 @@ pub fn run_rk4(ctx: &GpuContext, cases: &[Case], f64_: bool) -> Result<Vec<Outco
     let Some(first) = cases.first() else { return Ok(vec![]) };
     let n = first.robot.n();
     let u = unit_roundoff(f64_);
-    let (flat, key, _) = pack_batch(cases, rk4_input, |c| {
+    let (flat, key, _) = pack_batch(cases, f64_, rk4_input, |c| {
         let Method::Rk4 { dt } = c.solver.method else {
             return Err(GpuError::Unsupported(format!("method {}: this kernel runs rk4", c.solver.method.name())));
         };
@@ -375,6 +462,7 @@ pub fn run_rk4(ctx: &GpuContext, cases: &[Case], f64_: bool) -> Result<Vec<Outco
             ("x_contact", c.events.contact - 1.0),
         ])
     })?;
+    require_double_f32(ctx, &key)?;
     let ol = output_layout(n, false);
     let sl = rk4_state(n);
     // Initial state: at rest, cycle 1, piece 0, step 0, running; events not found.
@@ -443,7 +531,7 @@ fn run_adaptive(ctx: &GpuContext, cases: &[Case], f64_: bool, dopri: bool) -> Re
     let Some(first) = cases.first() else { return Ok(vec![]) };
     let n = first.robot.n();
     let u = unit_roundoff(f64_);
-    let (flat, key, _) = pack_batch(cases, adaptive_input, |c| {
+    let (flat, key, _) = pack_batch(cases, f64_, adaptive_input, |c| {
         let m = if f64_ { clamp_tolerances::<f64>(c.solver.method) } else { clamp_tolerances::<f32>(c.solver.method) };
         let (rtol, atol) = match m {
             Method::Rodas4 { rtol, atol } if !dopri => (rtol, atol),
@@ -467,6 +555,7 @@ fn run_adaptive(ctx: &GpuContext, cases: &[Case], f64_: bool, dopri: bool) -> Re
             ("accelerate", if accelerate { 1.0 } else { 0.0 }),
         ])
     })?;
+    require_double_f32(ctx, &key)?;
     let ol = output_layout(n, true);
     let sl = adaptive_state(n);
     let mut state = vec![0.0; sl.stride() * cases.len()];
@@ -501,8 +590,10 @@ pub fn evaluate(ctx: &GpuContext, cases: &[Case], f64_: bool) -> Result<Vec<Outc
     let Some(first) = cases.first() else { return Ok(vec![]) };
     let n = first.robot.n();
     let order = first.robot.coeffs.iter().map(|c| c.len()).max().unwrap_or(1);
-    // The largest binding per case: the input record (with up to 4 pieces) or the state.
-    let per_case = (2 * n + n * order + 2 + 10 + 16).max(adaptive_state(n).stride()) * 8;
+    // The largest binding per case: the input record (with up to 4 pieces, each with its
+    // expansion when f32) or the state.
+    let piece = 4 + if f64_ { 0 } else { 2 + n + 2 * n * order };
+    let per_case = (2 * n + n * order + 2 + 10 + 4 * piece).max(adaptive_state(n).stride()) * 8;
     let batch = ctx.max_cases(per_case).min(100_000);
     let mut out = Vec::with_capacity(cases.len());
     for part in cases.chunks(batch) {

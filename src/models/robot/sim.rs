@@ -7,7 +7,7 @@
 
 use crate::ode::{integrate, Budget, Dense, Failure, Method, Observer, Stats};
 use super::input::{Span, Window};
-use super::equations::{Robot, RobotParams};
+use super::equations::{dispatch_n, Robot, RobotParams};
 use crate::model::Precision;
 use crate::real::Real;
 
@@ -787,22 +787,6 @@ fn sample_cycle<T: Real, const N: usize>(
         }
     }
     sampler.out
-}
-
-macro_rules! dispatch_n {
-    ($n:expr, $T:ty, $f:ident, $($arg:expr),*) => {
-        match $n {
-            1 => $f::<$T, 1>($($arg),*),
-            2 => $f::<$T, 2>($($arg),*),
-            3 => $f::<$T, 3>($($arg),*),
-            4 => $f::<$T, 4>($($arg),*),
-            5 => $f::<$T, 5>($($arg),*),
-            6 => $f::<$T, 6>($($arg),*),
-            7 => $f::<$T, 7>($($arg),*),
-            8 => $f::<$T, 8>($($arg),*),
-            _ => unreachable!("segment count is validated to 1..=8"),
-        }
-    };
 }
 
 /// Largest number of segments a scene may declare.

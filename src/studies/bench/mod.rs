@@ -123,8 +123,8 @@ pub fn ladder(quick: bool, gpu: Option<&GpuContext>, gpu_only: bool) -> Vec<Conf
         for dt in pick(&[1e-4, 5e-5, 2e-5]) {
             c.push(Config { kind: "solver", method: Method::Rk4 { dt }, steady_tol: DEFAULT_STEADY_TOL, precision: F64, backend: "cpu", flow: None });
         }
-        // f32 on the pure law (noise-limited near equilibrium, so slow) and on the laminar law
-        // with p_t = 0.1 Pa, which cures that (docs/PERFORMANCE.md).
+        // f32 on the pure law (each piece's expansion, issue 18) and, for scale, on the laminar
+        // law with p_t = 0.1 Pa, which was the cure before it (docs/PERFORMANCE.md).
         for r in pick(&[1e-4, 1e-5, 2e-6]) {
             c.push(adaptive("rodas4", r, F32, "cpu", None));
         }
@@ -144,11 +144,13 @@ pub fn ladder(quick: bool, gpu: Option<&GpuContext>, gpu_only: bool) -> Vec<Conf
                 c.push(adaptive("rodas4", r, F64, "gpu", None));
             }
         }
+        // f32 on the paper's pure law: the kernels form the differences as the CPU's f32
+        // robot does (shaders/robot/diffs_wide.wgsl).
         for r in pick(&[1e-4, 1e-5, 2e-6]) {
-            c.push(adaptive("rodas4", r, F32, "gpu", f32_law));
+            c.push(adaptive("rodas4", r, F32, "gpu", None));
         }
         for dt in pick(&[1e-4, 2e-5]) {
-            c.push(Config { kind: "solver", method: Method::Rk4 { dt }, steady_tol: DEFAULT_STEADY_TOL, precision: F32, backend: "gpu", flow: f32_law });
+            c.push(Config { kind: "solver", method: Method::Rk4 { dt }, steady_tol: DEFAULT_STEADY_TOL, precision: F32, backend: "gpu", flow: None });
         }
     }
     c

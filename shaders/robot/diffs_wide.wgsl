@@ -1,0 +1,77 @@
+// The pressure differences across the valves (seed 000 eq. 21: d_1 = u - P_1(x_1),
+// d_i = P_{i-1}(x_{i-1}) - P_i(x_i)) for f32 on the pure sqrt law, as the CPU's f32 robot
+// forms them (model::robot::Robot::expand_at and diffs). Each input piece carries an expansion
+// (layout PC, written by src/models/robot/gpu.rs from Robot::expansion): the level u_ref the
+// pressures are measured from, each accumulator's equilibrium x0_i on that level (rounded to
+// f32) and the coefficients of P_i(x) - u_ref in powers of (x - x0_i), as an f32 pair (dh, dl)
+// of the f64 value. The differences are formed in double-f32 (a value is an unevaluated sum
+// hi + lo of two f32) and rounded once, so that near equilibrium, and between two accumulators
+// at nearly equal pressures, they keep their relative precision where the plain f32 form
+// leaves only rounding noise, which the sqrt law amplifies to sqrt(u) ~ 2.4e-4 of the flow
+// (docs/PERFORMANCE.md, issue 18).
+//
+// The double-f32 arithmetic is shaders/ds.wgsl's. A piece without an expansion (no level found)
+// uses the plain f32 differences, as the CPU does.
+
+var<private> pbase: u32;
+var<private> pexp: bool;
+
+// The current input piece starts at `pc` in the case record.
+fn set_piece(pc: u32) {
+    DS_ONE = prm(IN_DS_ONE);
+    pbase = pc;
+    pexp = prm(pc + PC_EXPANDED) != REAL(0.0);
+}
+
+// Whether the current piece's differences come from its expansion.
+fn piece_expanded() -> bool {
+    return pexp;
+}
+
+// Scaled P_i(x) - u_ref of actuator i in f32, Horner in x - x0_i (Robot::p).
+fn pressure_rel(i: u32, x: REAL) -> REAL {
+    let e = x - prm(pbase + PC_X0 + i);
+    var acc = REAL(0.0);
+    for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
+        acc = (acc + prm(pbase + PC_DH + i * NC + u32(n))) * e;
+    }
+    return acc;
+}
+
+fn diffs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    var d: array<REAL, N_SEG>;
+    let uref = prm(pbase + PC_UREF);
+    if (!pexp) {
+        var up = u - uref;
+        for (var i = 0u; i < N_SEG; i = i + 1u) {
+            let p = pressure_rel(i, y[i]);
+            d[i] = up - p;
+            up = p;
+        }
+        return d;
+    }
+    var up = two_sum(u, -uref);
+    for (var i = 0u; i < N_SEG; i = i + 1u) {
+        let e = two_sum(y[i], -prm(pbase + PC_X0 + i));
+        var acc = vec2<f32>(0.0, 0.0);
+        for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
+            let k = i * NC + u32(n);
+            acc = ds_mul(ds_add(acc, vec2<f32>(prm(pbase + PC_DH + k), prm(pbase + PC_DL + k))), e);
+        }
+        d[i] = ds_add(up, -acc).x;
+        up = acc;
+    }
+    return d;
+}
+
+// P (relative to u_ref) and dP/dx of actuator i in f32 from the expansion (Robot::p_dp).
+fn p_dp(i: u32, x: REAL) -> vec2<REAL> {
+    let e = x - prm(pbase + PC_X0 + i);
+    var q = REAL(0.0);
+    var dq = REAL(0.0);
+    for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
+        dq = dq * e + q;
+        q = q * e + prm(pbase + PC_DH + i * NC + u32(n));
+    }
+    return vec2<REAL>(e * q, q + e * dq);
+}
