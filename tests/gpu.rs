@@ -289,16 +289,17 @@ fn pipelines_are_compiled_once_per_specialisation() {
     let cases = vec![c.clone(), c.clone()];
     assert_eq!(ctx.pipelines_compiled(), 0);
     let a = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases, false).unwrap();
-    // The kernel, and once per context the double-f32 check it relies on (f32, sqrt law).
-    assert_eq!(ctx.pipelines_compiled(), 2);
-    // Another batch of the same shape reuses the pipeline (and the check's result).
+    // The kernel, the running-flags pass for its state layout, and once per context the
+    // double-f32 check the kernel relies on (f32, sqrt law).
+    assert_eq!(ctx.pipelines_compiled(), 3);
+    // Another batch of the same shape reuses the pipelines (and the check's result).
     let b = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases[..1], false).unwrap();
-    assert_eq!(ctx.pipelines_compiled(), 2);
+    assert_eq!(ctx.pipelines_compiled(), 3);
     assert_eq!(a[0].j_vol, b[0].j_vol);
     let mut d = c.clone();
     d.solver.method = softsweep::ode::Method::Dopri5 { rtol: 1e-6, atol: 1e-8 };
     softsweep::models::robot::gpu::run_dopri5(&ctx, &[d], false).unwrap();
-    assert_eq!(ctx.pipelines_compiled(), 3, "another METHOD override is another pipeline");
+    assert_eq!(ctx.pipelines_compiled(), 4, "another METHOD override is another pipeline (same state layout, same flags pass)");
 }
 
 /// The double-f32 arithmetic of the f32 pure-law kernels (shaders/ds.wgsl) is error-free on

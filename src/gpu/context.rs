@@ -5,6 +5,24 @@ use super::{to_bytes, Binding, GpuError, Kernel};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
+/// The running-flags pass of [`GpuContext::run_sliced`]: flags[k] = 1 while case k's status
+/// (state slot STATUS_AT of stride STRIDE) is negative, else 0.
+const STATUS_WGSL: &str = "
+override STRIDE: u32;
+override STATUS_AT: u32;
+@group(0) @binding(0) var<storage, read> st: array<REAL>;
+@group(0) @binding(1) var<storage, read_write> flags: array<u32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    if (k >= arrayLength(&flags) || (k + 1u) * STRIDE > arrayLength(&st)) {
+        return;
+    }
+    flags[k] = select(0u, 1u, st[k * STRIDE + STATUS_AT] < REAL(0.0));
+}
+";
+
 /// Timestamp queries of some compute passes (begin and end of each).
 struct PassTimer {
     qs: wgpu::QuerySet,
@@ -163,6 +181,11 @@ impl GpuContext {
         })
     }
 
+    /// A MAP_READ buffer of u32 after the queued work.
+    fn read_words(&self, b: &wgpu::Buffer) -> Result<Vec<u32>, GpuError> {
+        Ok(bytemuck::pod_collect_to_vec::<u8, u32>(&self.map_bytes(b)?))
+    }
+
     /// Map a MAP_READ buffer after the queued work and copy its bytes out.
     fn map_bytes(&self, b: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
         self.check()?;
@@ -270,8 +293,9 @@ impl GpuContext {
     /// Run a time-sliced kernel: bindings 0 = inputs (read), 1 = outputs (`out_len` values),
     /// 2 = per-case state (`state`, stride `st_stride`, status at `status_at`: < 0 while
     /// running), 3 = the running cases (u32: their count, then their indices; invocation k
-    /// runs case running[k + 1]). Dispatches until every case has finished, reading the
-    /// statuses back after every `per_check` dispatches and compacting the running cases
+    /// runs case running[k + 1]). Dispatches until every case has finished; after every
+    /// dispatch a small pass ([`STATUS_WGSL`]) gathers one running flag per case, only those
+    /// flags come back (4 bytes a case, not the state), and the running cases are compacted
     /// into the first invocations, so that a workgroup is not held by lanes whose cases are
     /// done (issue 18, part 3); at most `max_dispatches`.
     #[allow(clippy::too_many_arguments)]
@@ -295,15 +319,13 @@ impl GpuContext {
         use wgpu::util::DeviceExt;
         let ibuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: &bytes(input), usage: wgpu::BufferUsages::STORAGE });
         let osize = (out_len * w) as u64;
-        let ssize = (state.len() * w) as u64;
         let obuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: osize, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let sbuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: None,
             contents: &bytes(state),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE,
         });
         let oread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: osize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
-        let sread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: ssize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let mut active: Vec<u32> = std::iter::once(items).chain(0..items).collect();
         let abuf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: None,
@@ -321,7 +343,23 @@ impl GpuContext {
                 wgpu::BindGroupEntry { binding: 3, resource: abuf.as_entire_binding() },
             ],
         });
-        let per_check = 4u64;
+        // One dispatch between checks: the batch occupancy of the default sweep is 0.856 so
+        // (f32 0.720), against 0.752 (0.634) with a check every 4 dispatches
+        // (docs/PERFORMANCE.md).
+        let per_check = 1u64;
+        let gather = Kernel::new("running_flags", &super::Prelude::new(f64_), &[STATUS_WGSL])
+            .constant("STRIDE", st_stride as u32)
+            .constant("STATUS_AT", status_at as u32);
+        let gather_pipe = self.pipeline(&gather)?;
+        let fsize = (items.max(1) as u64) * 4;
+        let fbuf = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: fsize, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let fread = dev.create_buffer(&wgpu::BufferDescriptor { label: None, size: fsize, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let gather_layout = gather_pipe.get_bind_group_layout(0);
+        let gather_bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &gather_layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: sbuf.as_entire_binding() }, wgpu::BindGroupEntry { binding: 1, resource: fbuf.as_entire_binding() }],
+        });
         let mut dispatched = 0u64;
         let mut running = items;
         loop {
@@ -334,13 +372,19 @@ impl GpuContext {
                 pass.dispatch_workgroups(running.div_ceil(64), 1, 1);
             }
             dispatched += per_check;
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+                pass.set_pipeline(&gather_pipe);
+                pass.set_bind_group(0, &gather_bind, &[]);
+                pass.dispatch_workgroups(items.div_ceil(64), 1, 1);
+            }
             PassTimer::resolve(&timer, &mut enc);
-            enc.copy_buffer_to_buffer(&sbuf, 0, &sread, 0, ssize);
+            enc.copy_buffer_to_buffer(&fbuf, 0, &fread, 0, fsize);
             self.queue.submit([enc.finish()]);
-            let st = read(&sread)?;
+            let flags = self.read_words(&fread)?;
             self.collect(timer)?;
             active.truncate(1);
-            active.extend(st.chunks(st_stride).enumerate().filter(|(_, c)| c[status_at] < 0.0).map(|(k, _)| k as u32));
+            active.extend(flags.iter().take(items as usize).enumerate().filter(|(_, f)| **f != 0).map(|(k, _)| k as u32));
             running = (active.len() - 1) as u32;
             if running == 0 {
                 break;
