@@ -116,10 +116,11 @@ fn check_reports_the_default_scene() {
 #[test]
 fn cases_whose_cycle_enters_a_decreasing_accumulator_region_are_flagged() {
     // Table III's Act 3 polynomial decreases for V - 1 < 0.0132. Evaluating the first cycle
-    // from rest (cycles = 1) visits V = 1; the steady cycle at 83 kPa stays above V = 1.09.
+    // from rest (start = "rest", cycles = 1) visits V = 1; the steady cycle at 83 kPa stays
+    // above V = 1.09.
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("low.toml");
-    std::fs::write(&scene, SMALL.replace("rtol = 1e-7", "rtol = 1e-7\ncycles = 1").replace("values = [1.0e-5, 1.2e-5]", "values = [1.0e-5]")).unwrap();
+    std::fs::write(&scene, SMALL.replace("rtol = 1e-7", "rtol = 1e-7\ncycles = 1\nstart = \"rest\"").replace("values = [1.0e-5, 1.2e-5]", "values = [1.0e-5]")).unwrap();
     let out = dir.path().join("low");
     let (code, _, e) = run(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]);
     assert_eq!(code, 0, "{e}");

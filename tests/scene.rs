@@ -202,3 +202,17 @@ mod axes {
         }
     }
 }
+
+#[test]
+fn an_unknown_start_is_an_error_with_its_line_and_the_choices() {
+    let t = GOOD.replace("[solver]", "[solver]\nstart = \"cold\"");
+    let line = t.lines().position(|l| l.starts_with("start = \"cold\"")).unwrap() + 1;
+    expect_parse(&t, line, "expected `rest` or `drained`");
+    for (v, want) in [("rest", softsweep::models::robot::sim::Start::Rest), ("drained", softsweep::models::robot::sim::Start::Drained)] {
+        let s = parse(&GOOD.replace("[solver]", &format!("[solver]\nstart = \"{v}\""))).unwrap();
+        assert_eq!(s.params(0).resolve().solver.start, want);
+    }
+    // The default: drained, steady from the first cycle on.
+    let c = parse(&GOOD).unwrap().params(0).resolve();
+    assert_eq!((c.solver.start, c.solver.min_cycles), (softsweep::models::robot::sim::Start::Drained, 1));
+}

@@ -1,7 +1,7 @@
 #![allow(dead_code)]
 use softsweep::ode::Method;
 use softsweep::models::robot::{FlowLaw, RobotParams, WaveKind, Waveform};
-use softsweep::models::robot::sim::{EventSpec, SolverSettings};
+use softsweep::models::robot::sim::{EventSpec, SolverSettings, Start};
 
 pub const VREF: f64 = std::f64::consts::PI * 0.005 * 0.005 * 0.3;
 
@@ -25,7 +25,9 @@ pub fn events(n: usize) -> EventSpec {
 }
 
 pub fn solver(method: Method) -> SolverSettings {
-    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000, accelerate: true }
+    // The reference runs of the tests: from rest, at least 2 cycles (the scene default is the
+    // drained start with 1; tests/start.rs compares the two).
+    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000, accelerate: true, start: Start::Rest }
 }
 
 pub fn rodas(rtol: f64) -> Method {

@@ -506,6 +506,49 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
     }
 }
 
+/// The state a robot settles in when its input has stayed at `u_lo` after reaching `u_hi`:
+/// each accumulator filled from rest to its equilibrium x_hi at u_hi (P_i(x_hi) = u_hi, the
+/// first level crossing above 0), then drained to the first x below x_hi with P_i(x) = u_lo
+/// (seed 000 eq. 3: an accumulator whose polynomial dips below u_lo near rest, as Table III's
+/// Act 3, stops draining at that root, not at rest). This is the cyclic steady state's start
+/// when every valve lets its actuator drain within the low phase. None where a level is not
+/// crossed within 4 of where its scan starts.
+pub fn drained_state(p: &RobotParams, u_hi: f64, u_lo: f64) -> Option<Vec<f64>> {
+    (0..p.n())
+        .map(|i| {
+            let f = |x: f64| p.pressure(i, 1.0 + x);
+            let x_hi = crossing(|x| f(x) - u_hi, 0.0, 1.0)?;
+            crossing(|x| u_lo - f(x), x_hi, -1.0)
+        })
+        .collect()
+}
+
+/// The first x = from + dir s (s > 0) where g changes sign from its value at `from`: a scan in
+/// steps of 1e-3 (a coarser or doubling scan can step over a narrow dip, such as Act 3's
+/// negative pressures on 0 < V - 1 < 0.0267) up to s = 4, then bisection; `from` where
+/// g(from) = 0.
+fn crossing(g: impl Fn(f64) -> f64, from: f64, dir: f64) -> Option<f64> {
+    const STEP: f64 = 1e-3;
+    let g0 = g(from);
+    if g0 == 0.0 {
+        return Some(from);
+    }
+    let k = (1..=4000).find(|&k| g(from + dir * STEP * k as f64).signum() != g0.signum())?;
+    let (mut lo, mut hi) = (STEP * (k - 1) as f64, STEP * k as f64);
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        if m == lo || m == hi {
+            break;
+        }
+        if g(from + dir * m).signum() == g0.signum() {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    Some(from + dir * hi)
+}
+
 /// Taylor coefficients of the polynomial sum_n c[n-1] x^n around x0: t[k] = P^(k)(x0) / k!,
 /// k = 0..=c.len().
 pub fn taylor(c: &[f64], x0: f64) -> Vec<f64> {
@@ -626,6 +669,20 @@ mod tests {
             flow,
             input: Waveform { kind: WaveKind::Square, low: 0.0, high: 83e3, period: 2.0, duty: 0.5, rise: 0.0 },
         }
+    }
+
+    /// The drained state of Table III's accumulators after 83 kPa: Acts 1 and 2 back at rest
+    /// (their polynomials rise from 0), Act 3 stopped at its root P_3 = 0 above rest (its
+    /// polynomial is negative on 0 < V - 1 < 0.0267), where it is rising again.
+    #[test]
+    fn drained_state_stops_at_the_first_root_below_the_high_level() {
+        let p = params(FlowLaw::Sqrt);
+        let x = drained_state(&p, 83e3, 0.0).unwrap();
+        assert!(x[0].abs() < 1e-12 && x[1].abs() < 1e-12, "{x:?}");
+        assert!((0.02..0.03).contains(&x[2]), "{x:?}");
+        assert!(p.pressure(2, 1.0 + x[2]).abs() < 1e-6 && p.dpressure(2, 1.0 + x[2]) > 0.0);
+        // A level above every accumulator's reach is not crossed.
+        assert_eq!(drained_state(&p, 1e12, 0.0), None);
     }
 
     /// The analytic Jacobian matches central differences of the right-hand side.

@@ -13,7 +13,7 @@
 use super::equations::{f32_expansion_on, gpu_params_on, SECANT_BELOW, WIDE_JAC_FLOOR};
 use super::input::Window;
 use super::scene::Case;
-use super::sim::{clamp_tolerances, outcome_from, CycleRecord, Outcome, Status};
+use super::sim::{clamp_tolerances, outcome_from, start_state, CycleRecord, Outcome, Status};
 use crate::gpu::ds::DS_WGSL;
 use crate::gpu::{literal, unit_roundoff, Binding, GpuContext, GpuError, Kernel, Layout, Prelude};
 use crate::ode::tableau::{ExplicitTableau, RosenbrockTableau, DOPRI5, RK4, RODAS4};
@@ -436,6 +436,14 @@ fn decode(cases: &[Case], out: &[f64], l: &Layout, n: usize, u: f64) -> Vec<Outc
         .collect()
 }
 
+/// The first cycle's start in a case's initial state: the state, the cycle's start (its
+/// steady-state residual is taken against it) and the range of each x_i so far.
+fn put_start(s0: &mut [f64], sl: &Layout, x0: &[f64]) {
+    for f in ["y", "ys", "xmin", "xmax"] {
+        s0[sl.at(f)..sl.at(f) + x0.len()].copy_from_slice(x0);
+    }
+}
+
 /// Whole cases with fixed-step RK4 (shaders/robot/rk4.wgsl), one invocation per case,
 /// time-sliced: each dispatch advances every case by at most [`STEP_BUDGET`] steps. All cases
 /// must share the segment count, polynomial order, flow law kind, input shape (linear pieces:
@@ -465,12 +473,14 @@ pub fn run_rk4(ctx: &GpuContext, cases: &[Case], f64_: bool) -> Result<Vec<Outco
     require_double_f32(ctx, &key)?;
     let ol = output_layout(n, false);
     let sl = rk4_state(n);
-    // Initial state: at rest, cycle 1, piece 0, step 0, running; events not found.
+    // Initial state: the case's start (solver.start), cycle 1, piece 0, step 0, running;
+    // events not found.
     let mut state = vec![0.0; sl.stride() * cases.len()];
     let mut most_steps = 0u64;
     for (k, c) in cases.iter().enumerate() {
         let s0 = &mut state[k * sl.stride()..(k + 1) * sl.stride()];
         s0[sl.at("ev")..sl.at("ev") + 8].fill(-1.0);
+        put_start(s0, &sl, &start_state(&c.robot, c.solver.start));
         s0[sl.at("cycle")] = 1.0;
         s0[sl.at("status")] = -1.0;
         let Method::Rk4 { dt } = c.solver.method else { unreachable!("packed as rk4") };
@@ -563,6 +573,7 @@ fn run_adaptive(ctx: &GpuContext, cases: &[Case], f64_: bool, dopri: bool) -> Re
     for (k, c) in cases.iter().enumerate() {
         let s0 = &mut state[k * sl.stride()..(k + 1) * sl.stride()];
         s0[sl.at("ev")..sl.at("ev") + 8].fill(-1.0);
+        put_start(s0, &sl, &start_state(&c.robot, c.solver.start));
         s0[sl.at("cycle")] = 1.0;
         s0[sl.at("t")] = -1.0; // piece not started
         s0[sl.at("status")] = -1.0; // running

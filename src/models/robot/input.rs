@@ -95,6 +95,17 @@ pub struct Span {
     pub p: [f64; 3],
 }
 
+impl Span {
+    /// The input in Pa at the span's end (cycle-local time t1).
+    pub fn u_end(&self) -> f64 {
+        if self.kind == 0 {
+            self.p[0] + self.p[1] * (self.t1 - self.p[2])
+        } else {
+            self.p[0] + self.p[1] * (self.p[2] * self.t1).sin()
+        }
+    }
+}
+
 impl Waveform {
     /// Time (cycle-local) at which the deflation window begins.
     pub fn fall_time(&self) -> f64 {

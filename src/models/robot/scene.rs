@@ -121,6 +121,8 @@ pub struct Params {
     pub max_steps: u64,
     /// Anderson acceleration of the cyclic steady state.
     pub accelerate: bool,
+    /// The first cycle's start.
+    pub start: super::sim::Start,
     /// `solver.cycles` as last set (checked to be a whole number).
     pub cycles_raw: f64,
     /// `solver.max_cycles` as last set.
@@ -412,6 +414,7 @@ impl Params {
             max_cycles: self.max_cycles,
             max_steps: self.max_steps,
             accelerate: self.accelerate,
+            start: self.start,
         };
         Case { robot, events, solver }
     }
@@ -524,10 +527,11 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(Params, OutputSpec, 
             dt: s.dt.unwrap_or(1e-4),
             cycles: s.cycles,
             steady_tol: s.steady_tol.unwrap_or(DEFAULT_STEADY_TOL),
-            min_cycles: s.min_cycles.unwrap_or(2),
+            min_cycles: s.min_cycles.unwrap_or(1),
             max_cycles: s.max_cycles.unwrap_or(200),
             max_steps: s.max_steps.unwrap_or(10_000_000),
             accelerate: s.accelerate.unwrap_or(true),
+            start: s.start.unwrap_or(super::sim::Start::Drained),
             cycles_raw: s.cycles.unwrap_or(0) as f64,
             max_cycles_raw: s.max_cycles.unwrap_or(200) as f64,
         };

@@ -216,8 +216,10 @@ pub struct SolverSpec {
     pub cycles: Option<u32>,
     /// Steady-state tolerance on max_i |V_i(cycle end) - V_i(cycle start)|.
     pub steady_tol: Option<f64>,
-    /// Fewest cycles before the steady state is accepted (default 2).
+    /// Fewest cycles before the steady state is accepted (default 1).
     pub min_cycles: Option<u32>,
+    /// The state cycle 1 starts from: "drained" (default) or "rest".
+    pub start: Option<super::sim::Start>,
     /// Cycle cap (default 200).
     pub max_cycles: Option<u32>,
     /// Step budget per case (default 10,000,000).

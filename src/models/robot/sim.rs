@@ -48,6 +48,46 @@ pub struct SolverSettings {
     pub max_steps: u64,
     /// Accelerate the convergence to the cyclic steady state (Anderson(1) on the cycle map).
     pub accelerate: bool,
+    /// The state cycle 1 starts from.
+    pub start: Start,
+}
+
+/// The state the first cycle starts from (`solver.start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Start {
+    /// Every actuator at its reference volume (V = 1).
+    Rest,
+    /// Each accumulator filled to its equilibrium at the input's high level, then drained to
+    /// the level at the cycle's end ([`super::equations::drained_state`]): the cyclic steady
+    /// state's start whenever the valves let the actuators drain within the low phase, so
+    /// that the first cycle is already the steady one (default).
+    Drained,
+}
+
+impl Start {
+    /// The scene's name of this start.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Start::Rest => "rest",
+            Start::Drained => "drained",
+        }
+    }
+}
+
+/// The initial state x = V - 1 of a case's first cycle: rest, or the drained state (rest
+/// where a level is not crossed).
+pub fn start_state(p: &RobotParams, start: Start) -> Vec<f64> {
+    let rest = vec![0.0; p.n()];
+    match start {
+        Start::Rest => rest,
+        Start::Drained => {
+            let spans = p.input.spans();
+            // The input level at the end of the cycle (where the next cycle starts from).
+            let end = spans.last().map(Span::u_end).unwrap_or(p.input.low);
+            super::equations::drained_state(p, p.input.high.max(p.input.low), end).unwrap_or(rest)
+        }
+    }
 }
 
 /// Per-case status. Order of precedence: failures first, then `no_steady_state`, then
@@ -613,6 +653,9 @@ fn run_inner<T: Real, const N: usize>(
     let pieces: Vec<(f64, T, Window, Robot<T, N>)> =
         spans.iter().map(|sp| (sp.t0, T::c(sp.t1 - sp.t0), sp.window, robot.on(sp))).collect();
     let mut y = [T::zero(); N];
+    for (yi, x) in y.iter_mut().zip(start_state(p, s.start)) {
+        *yi = T::c(x);
+    }
     let mut stats = Stats::default();
     let mut budget = Budget { steps_left: s.max_steps };
     let period = p.input.period;
