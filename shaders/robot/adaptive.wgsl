@@ -6,9 +6,9 @@
 // operation (ode::rosenbrock::adaptive, ode::explicit::adaptive), with Anderson-Bjorck
 // event location and sim::run_n's steady-state rules (stall rule, Anderson(1) acceleration).
 // src/models/robot/gpu.rs writes the prelude: REAL, N_SEG, NC, NP, the float constants
-// (ROOT_TOL, JAC_FLOOR and JAC_FLOOR_WIDE with their square roots, SECANT_BELOW, GAMMA, U_ROUND, TINY, MAX_REAL; a
-// constant argument of a math function would be folded by naga's override pass, which has no
-// f64 math), the step functions
+// (ROOT_TOL, JAC_FLOOR and JAC_FLOOR_WIDE with their square roots, SECANT_BELOW, GAMMA,
+// U_ROUND, TINY, MAX_REAL; a constant argument of a math function would be folded by naga's
+// override pass, which has no f64 math), the step functions
 // rosenbrock_step and explicit_step generated from ode::tableau, and the layouts IN (model
 // parameters, solver block, NP pieces of layout PC), OUT and ST; METHOD, the event roles FRONT,
 // EXT, REAR, MIN_CYCLES, STEP_BUDGET and the dyadic exponents EXPO_N, BETA_N, INIT_N are

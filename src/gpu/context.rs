@@ -343,9 +343,9 @@ impl GpuContext {
                 wgpu::BindGroupEntry { binding: 3, resource: abuf.as_entire_binding() },
             ],
         });
-        // One dispatch between checks: the batch occupancy of the default sweep is 0.856 so
-        // (f32 0.720), against 0.752 (0.634) with a check every 4 dispatches
-        // (docs/PERFORMANCE.md).
+        // A check after every dispatch: the batch occupancy of the default sweep's schedule is
+        // then 0.854 (f32 0.719), against 0.751 (0.633) with a check every 4 dispatches
+        // (scripts/occupancy.py, docs/PERFORMANCE.md).
         let per_check = 1u64;
         let gather = Kernel::new("running_flags", &super::Prelude::new(f64_), &[STATUS_WGSL])
             .constant("STRIDE", st_stride as u32)
