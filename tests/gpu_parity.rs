@@ -99,11 +99,7 @@ fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, r
 
 #[test]
 fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
-    let Some(ctx) = gpu_context() else { return };
-    if !ctx.f64 {
-        eprintln!("SKIP: adapter {} has no f64", ctx.adapter);
-        return;
-    }
+    let Some(ctx) = common::gpu_f64_context() else { return };
     let n = count();
     let mut missing = 0;
     for (kind, seed) in [(WaveKind::Square, 1), (WaveKind::Trapezoid, 2)] {

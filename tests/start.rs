@@ -56,11 +56,7 @@ fn the_drained_start_reaches_the_same_steady_cycle_in_fewer_cycles() {
 
 #[test]
 fn the_gpu_kernel_starts_drained_as_the_cpu_does() {
-    let Some(ctx) = gpu_context() else { return };
-    if !ctx.f64 {
-        eprintln!("SKIP: adapter {} has no f64", ctx.adapter);
-        return;
-    }
+    let Some(ctx) = gpu_f64_context() else { return };
     let cases = grid(Start::Drained, 1);
     let cpu = run(&cases);
     let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &cases, true).unwrap();

@@ -127,7 +127,7 @@ fn rhs_jac(t: REAL, y: array<REAL, N_SEG>) -> FJ {
     }
     var q: array<REAL, N_SEG>;
     var g: array<REAL, N_SEG>;
-    let d = diffs(u_at(t), y);
+    let d = diffs_with(u_at(t), y, p);
     for (var i = 0u; i < N; i = i + 1u) {
         let v = phi_dphi(d[i]);
         q[i] = v.x;

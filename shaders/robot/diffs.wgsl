@@ -25,6 +25,17 @@ fn diffs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     return d;
 }
 
+// The differences from pressures `p` already evaluated by p_dp (the Jacobian has them).
+fn diffs_with(u: REAL, y: array<REAL, N_SEG>, p: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    var d: array<REAL, N_SEG>;
+    var up = u;
+    for (var i = 0u; i < N_SEG; i = i + 1u) {
+        d[i] = up - p[i];
+        up = p[i];
+    }
+    return d;
+}
+
 // P and dP/dx of actuator i (model::robot::Robot::p_dp).
 fn p_dp(i: u32, x: REAL) -> vec2<REAL> {
     var q = REAL(0.0);

@@ -64,6 +64,22 @@ fn diffs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     return d;
 }
 
+// The differences where the Jacobian has the f32 pressures `p` of p_dp: formed again in
+// double-f32 (Robot::rhs_jac takes them from Robot::diffs too), except on a piece without an
+// expansion, where they are the plain f32 ones.
+fn diffs_with(u: REAL, y: array<REAL, N_SEG>, p: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    if (pexp) {
+        return diffs(u, y);
+    }
+    var d: array<REAL, N_SEG>;
+    var up = u - prm(pbase + PC_UREF);
+    for (var i = 0u; i < N_SEG; i = i + 1u) {
+        d[i] = up - p[i];
+        up = p[i];
+    }
+    return d;
+}
+
 // P (relative to u_ref) and dP/dx of actuator i in f32 from the expansion (Robot::p_dp).
 fn p_dp(i: u32, x: REAL) -> vec2<REAL> {
     let e = x - prm(pbase + PC_X0 + i);

@@ -107,6 +107,16 @@ pub fn gpu_context() -> Option<softsweep::gpu::GpuContext> {
     }
 }
 
+/// The GPU context where it runs f64 shaders, else None (skip, said on stderr).
+pub fn gpu_f64_context() -> Option<softsweep::gpu::GpuContext> {
+    let ctx = gpu_context()?;
+    if !ctx.f64 {
+        eprintln!("SKIP: adapter {} has no f64", ctx.adapter);
+        return None;
+    }
+    Some(ctx)
+}
+
 /// Deterministic pseudo-random numbers in [0, 1) (splitmix64), for generated test cases.
 pub struct Rng(pub u64);
 impl Rng {

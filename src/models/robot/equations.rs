@@ -191,13 +191,13 @@ impl<T: Real, const N: usize> Robot<T, N> {
         let s = 1.0 / self.p_ref;
         let mut r = *self;
         if self.law == 0 && T::UNIT_ROUNDOFF > 1e-10 {
-            r.expand_at(if span.kind == 0 { (span.p[0] + span.p[1] * (span.t0 - span.p[2])) * s } else { span.p[0] * s });
+            r.expand_at(if span.kind == 0 { span.u_at(span.t0) * s } else { span.p[0] * s });
         }
         r.piece = Piece {
             kind: span.kind,
             p: if span.kind == 0 {
                 // u0 + slope (t_abs - p2) = u0 + slope (t_local + t0 - p2)
-                let u0 = span.p[0] + span.p[1] * (span.t0 - span.p[2]);
+                let u0 = span.u_at(span.t0);
                 [T::c(u0 * s), T::c(span.p[1] * s), T::zero(), T::zero()]
             } else {
                 let phase = (span.p[2] * span.t0).rem_euclid(2.0 * std::f64::consts::PI);
@@ -534,19 +534,25 @@ fn crossing(g: impl Fn(f64) -> f64, from: f64, dir: f64) -> Option<f64> {
         return Some(from);
     }
     let k = (1..=4000).find(|&k| g(from + dir * STEP * k as f64).signum() != g0.signum())?;
-    let (mut lo, mut hi) = (STEP * (k - 1) as f64, STEP * k as f64);
-    for _ in 0..100 {
+    let (_, hi) = bisect(|s| g(from + dir * s), g0.signum(), STEP * (k - 1) as f64, STEP * k as f64);
+    Some(from + dir * hi)
+}
+
+/// Bisection of [lo, hi] (either order), where g has the sign `s0` at lo and not at hi, down
+/// to adjacent floats; returns the final (lo, hi).
+fn bisect(g: impl Fn(f64) -> f64, s0: f64, mut lo: f64, mut hi: f64) -> (f64, f64) {
+    for _ in 0..200 {
         let m = 0.5 * (lo + hi);
         if m == lo || m == hi {
             break;
         }
-        if g(from + dir * m).signum() == g0.signum() {
+        if g(m).signum() == s0 {
             lo = m;
         } else {
             hi = m;
         }
     }
-    Some(from + dir * hi)
+    (lo, hi)
 }
 
 /// Taylor coefficients of the polynomial sum_n c[n-1] x^n around x0: t[k] = P^(k)(x0) / k!,
@@ -578,18 +584,7 @@ pub fn solve_level(c: &[f64], u: f64) -> Option<f64> {
         while step <= 64.0 {
             let x = dir * step;
             if p(x).signum() != f0.signum() {
-                let (mut lo, mut hi) = (prev, x);
-                for _ in 0..200 {
-                    let m = 0.5 * (lo + hi);
-                    if m == lo || m == hi {
-                        break;
-                    }
-                    if p(m).signum() == f0.signum() {
-                        lo = m;
-                    } else {
-                        hi = m;
-                    }
-                }
+                let (lo, hi) = bisect(p, f0.signum(), prev, x);
                 return Some(if p(lo).abs() <= p(hi).abs() { lo } else { hi });
             }
             prev = x;

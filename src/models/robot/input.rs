@@ -96,12 +96,12 @@ pub struct Span {
 }
 
 impl Span {
-    /// The input in Pa at the span's end (cycle-local time t1).
-    pub fn u_end(&self) -> f64 {
+    /// The input in Pa at cycle-local time t on this span.
+    pub fn u_at(&self, t: f64) -> f64 {
         if self.kind == 0 {
-            self.p[0] + self.p[1] * (self.t1 - self.p[2])
+            self.p[0] + self.p[1] * (t - self.p[2])
         } else {
-            self.p[0] + self.p[1] * (self.p[2] * self.t1).sin()
+            self.p[0] + self.p[1] * (self.p[2] * t).sin()
         }
     }
 }

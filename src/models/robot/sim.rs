@@ -84,7 +84,7 @@ pub fn start_state(p: &RobotParams, start: Start) -> Vec<f64> {
         Start::Drained => {
             let spans = p.input.spans();
             // The input level at the end of the cycle (where the next cycle starts from).
-            let end = spans.last().map(Span::u_end).unwrap_or(p.input.low);
+            let end = spans.last().map(|sp| sp.u_at(sp.t1)).unwrap_or(p.input.low);
             super::equations::drained_state(p, p.input.high.max(p.input.low), end).unwrap_or(rest)
         }
     }
