@@ -50,7 +50,7 @@ fn layout_used(l: &Layout, wgsl: &str, what: &str) {
 fn keys() -> Vec<BatchKey> {
     [(1, 1, 2, 0, false), (3, 4, 2, 1, false), (8, 8, 4, 2, false), (2, 3, 4, 0, false), (3, 4, 2, 0, true), (8, 8, 4, 0, true)]
         .into_iter()
-        .map(|(n, order, pieces, law, wide)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2, wide })
+        .map(|(n, order, pieces, law, wide)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2, wide, warp: true, warped: n != 8 })
         .collect()
 }
 
@@ -88,7 +88,8 @@ fn the_kernels_use_every_field_the_host_declares() {
     layout_used(&robot_gpu::rk4_input(&key), &rk4, "rk4 input");
     layout_used(&robot_gpu::output_layout(key.n, false), &rk4, "rk4 output");
     layout_used(&robot_gpu::rk4_state(key.n), &rk4, "rk4 state");
-    layout_used(&robot_gpu::piece_layout(&key), &rk4, "rk4 pieces");
+    // RK4 steps in t: its pieces have no `warped` flag.
+    layout_used(&robot_gpu::piece_layout(&BatchKey { warp: false, ..key }), &rk4, "rk4 pieces");
     layout_used(&robot_gpu::adaptive_input(&key), &adaptive, "adaptive input");
     layout_used(&robot_gpu::output_layout(key.n, true), &adaptive, "adaptive output");
     layout_used(&robot_gpu::adaptive_state(key.n), &adaptive, "adaptive state");
@@ -96,9 +97,9 @@ fn the_kernels_use_every_field_the_host_declares() {
     // The wide pieces' expansion fields, in both kernels.
     let wide = keys()[4];
     assert!(wide.wide);
-    for main in [robot_gpu::RK4_WGSL, robot_gpu::ADAPTIVE_WGSL] {
+    for (main, warp) in [(robot_gpu::RK4_WGSL, false), (robot_gpu::ADAPTIVE_WGSL, true)] {
         let text = format!("{main}{}{}", robot_gpu::COMMON_WGSL, robot_gpu::DIFFS_WIDE_WGSL);
-        layout_used(&robot_gpu::piece_layout(&wide), &text, "wide pieces");
+        layout_used(&robot_gpu::piece_layout(&BatchKey { warp, ..wide }), &text, "wide pieces");
     }
     layout_used(&robot_gpu::rhs_input(key.n, key.order), &rhs, "rhs input");
     layout_used(&free_gpu::table_layout(), free_gpu::FREE_WGSL, "free table");

@@ -5,6 +5,8 @@
 // of ode::Controller, Shampine's dense output). Each is the CPU reference operation for
 // operation (ode::rosenbrock::adaptive, ode::explicit::adaptive), with Anderson-Bjorck
 // event location and sim::run_n's steady-state rules (stall rule, Anderson(1) acceleration).
+// A piece marked warped (the first solver.warp seconds after an input edge) is integrated in s
+// with t = s^2 (ode::warp), so rhs, rhs_jac and dfdt below are those of dy/ds.
 // src/models/robot/gpu.rs writes the prelude: REAL, N_SEG, NC, NP, the float constants
 // (ROOT_TOL, JAC_FLOOR and JAC_FLOOR_WIDE with their square roots, SECANT_BELOW, GAMMA,
 // U_ROUND, TINY, MAX_REAL; a constant argument of a math function would be folded by naga's
@@ -18,6 +20,8 @@
 // small, 5 non-finite.
 
 override METHOD: u32;
+// 1: some piece of the batch is warped (else the warp's code folds away).
+override WARP: u32;
 override FRONT: u32;
 override EXT: u32;
 override REAR: u32;
@@ -38,6 +42,8 @@ const N: u32 = N_SEG;
 var<private> base: u32;
 var<private> u0: REAL;
 var<private> slope: REAL;
+// Whether the current piece is integrated in the warped time t = s^2 (ode::warp).
+var<private> warped: bool;
 
 fn prm(k: u32) -> REAL {
     return cases[base + k];
@@ -60,7 +66,7 @@ fn u_at(t: REAL) -> REAL {
     return u0 + slope * t;
 }
 
-fn rhs(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+fn rhs_t(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var q: array<REAL, N_SEG>;
     let d = diffs(u_at(t), y);
     for (var i = 0u; i < N; i = i + 1u) {
@@ -117,7 +123,7 @@ struct FJ {
 };
 
 // f and its tridiagonal Jacobian at one point (model::robot::Robot::rhs_jac).
-fn rhs_jac(t: REAL, y: array<REAL, N_SEG>) -> FJ {
+fn rhs_jac_t(t: REAL, y: array<REAL, N_SEG>) -> FJ {
     var p: array<REAL, N_SEG>;
     var dp: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
@@ -156,7 +162,7 @@ fn rhs_jac(t: REAL, y: array<REAL, N_SEG>) -> FJ {
 }
 
 // df/dt (only the source term of the first valve depends on t).
-fn dfdt(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+fn dfdt_t(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var f: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
         f[i] = REAL(0.0);
@@ -165,6 +171,57 @@ fn dfdt(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
         f[0] = prm(IN_A) * phi_dphi(diffs(u_at(t), y)[0]).y * slope;
     }
     return f;
+}
+
+// Time t of the integration variable's value x on the current piece.
+fn time_of(x: REAL) -> REAL {
+    return select(x, x * x, warped);
+}
+
+// The system in the integration variable (ode::warp::Warped): on a warped piece
+// dy/ds = 2 s f(s^2, y), its Jacobian 2 s J and d/ds = 2 f + (2 s)^2 df/dt; else f itself.
+// rhs and rhs_jac select rather than branch, so that lanes on warped and plain pieces run
+// one path (on lavapipe a branch here tripled the kernel's time).
+fn rhs(s: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    var f = rhs_t(time_of(s), y);
+    let g = select(REAL(1.0), REAL(2.0) * s, warped);
+    for (var i = 0u; i < N; i = i + 1u) {
+        f[i] = f[i] * g;
+    }
+    return f;
+}
+
+fn rhs_jac(s: REAL, y: array<REAL, N_SEG>) -> FJ {
+    var r = rhs_jac_t(time_of(s), y);
+    let g = select(REAL(1.0), REAL(2.0) * s, warped);
+    for (var i = 0u; i < N; i = i + 1u) {
+        r.f[i] = r.f[i] * g;
+        r.sub[i] = r.sub[i] * g;
+        r.diag[i] = r.diag[i] * g;
+        r.sup[i] = r.sup[i] * g;
+    }
+    return r;
+}
+
+fn dfdt(s: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+    if (!warped) {
+        return dfdt_t(s, y);
+    }
+    let t = s * s;
+    let g = REAL(2.0) * s;
+    let f = rhs_t(t, y);
+    let ft = dfdt_t(t, y);
+    var o: array<REAL, N_SEG>;
+    for (var i = 0u; i < N; i = i + 1u) {
+        o[i] = REAL(2.0) * f[i] + g * g * ft[i];
+    }
+    return o;
+}
+
+// The piece's length in its integration variable (sqrt of its length in t when warped).
+fn piece_len(pc: u32) -> REAL {
+    let l = prm(pc + PC_LEN);
+    return select(l, sqrt(l), warped);
 }
 
 struct LU {
@@ -352,7 +409,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var errold = st[sb + ST_ERROLD];
 
     var pc = IN_PIECES + PC_STRIDE * piece;
-    var len = prm(pc + PC_LEN);
+    warped = WARP == 1u && prm(pc + PC_WARPED) != REAL(0.0);
+    var len = piece_len(pc);
     u0 = prm(pc + PC_U0);
     slope = prm(pc + PC_SLOPE);
     set_piece(pc);
@@ -374,7 +432,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (t < REAL(0.0)) {
             // Start the piece.
             pc = IN_PIECES + PC_STRIDE * piece;
-            len = prm(pc + PC_LEN);
+            warped = WARP == 1u && prm(pc + PC_WARPED) != REAL(0.0);
+            len = piece_len(pc);
             u0 = prm(pc + PC_U0);
             slope = prm(pc + PC_SLOPE);
             set_piece(pc);
@@ -515,7 +574,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                         let de = y1[EXT] - y[EXT];
                         let e2 = hs * f0[EXT] - de;
                         let e3 = de - hs * f1[EXT] - e2;
-                        ev[2u * ei] = t_off + (t + th * hs);
+                        ev[2u * ei] = t_off + time_of(t + th * hs);
                         ev[2u * ei + 1u] = herm(y[EXT], de, e2, e3, r4[EXT], th);
                     }
                 }
@@ -546,7 +605,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         if (piece_done) {
             t = REAL(-1.0);
-            t_off = t_off + len;
+            t_off = t_off + prm(pc + PC_LEN);
             piece = piece + 1u;
             if (piece == NP) {
                 residual = REAL(0.0);

@@ -36,7 +36,7 @@ pub struct EngineArgs {
     /// Precision.
     #[arg(long, value_enum, default_value = "f64")]
     pub precision: Precision,
-    /// Accuracy preset (robot: RODAS4 at rtol 2e-7 fast, 5e-8 balanced, 1e-10 precise; measured
+    /// Accuracy preset (robot: RODAS4 at rtol 2e-6 fast, 5e-7 balanced, 1e-10 precise; measured
     /// error and speed in docs/PERFORMANCE.md). Applied before --method and --set.
     #[arg(long, value_enum)]
     pub accuracy: Option<Accuracy>,

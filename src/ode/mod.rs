@@ -8,6 +8,7 @@ pub mod quadrature;
 pub mod rosenbrock;
 pub mod tableau;
 pub mod tridiag;
+pub mod warp;
 
 use crate::real::Real;
 pub use tridiag::Tridiag;
@@ -160,6 +161,8 @@ pub enum Failure {
 /// Continuous extension of one accepted step, in the form of Hairer's `contd5`:
 /// y(t0 + theta h) = r0 + theta (r1 + (1-theta) (r2 + theta (r3 + (1-theta) r4))).
 /// With r4 = 0 this is the cubic Hermite interpolant through (y0, f0) and (y1, f1).
+/// `t0` and `h` are in the integration variable; a step integrated in the warped variable of
+/// [`warp`] (t = s^2) is `warped`, and its times are read with [`Dense::time`].
 #[derive(Debug, Clone, Copy)]
 pub struct Dense<T: Real, const N: usize> {
     /// Start of the step.
@@ -168,6 +171,8 @@ pub struct Dense<T: Real, const N: usize> {
     pub h: T,
     /// Coefficients r0..r4.
     pub r: [[T; N]; 5],
+    /// Whether t0 and h are in the warped variable s (t = s^2).
+    pub warped: bool,
 }
 
 impl<T: Real, const N: usize> Dense<T, N> {
@@ -181,7 +186,32 @@ impl<T: Real, const N: usize> Dense<T, N> {
             r[2][i] = h * f0[i] - d;
             r[3][i] = d - h * f1[i] - r[2][i];
         }
-        Dense { t0, h, r }
+        Dense { t0, h, r, warped: false }
+    }
+    /// The time t at normalised step position theta (t0 + theta h, or its warp).
+    #[inline]
+    pub fn time(&self, theta: T) -> T {
+        let s = self.t0 + theta * self.h;
+        if self.warped {
+            warp::warp_map(s).0
+        } else {
+            s
+        }
+    }
+    /// dt/dtheta at theta (h, or h dt/ds on a warped step).
+    #[inline]
+    pub fn dtime(&self, theta: T) -> T {
+        if self.warped {
+            self.h * warp::warp_map(self.t0 + theta * self.h).1
+        } else {
+            self.h
+        }
+    }
+    /// The normalised step position of time t (the inverse of [`Dense::time`]).
+    #[inline]
+    pub fn theta_at(&self, t: T) -> T {
+        let s = if self.warped { t.max(T::zero()).sqrt() } else { t };
+        (s - self.t0) / self.h
     }
     /// Component `i` at normalised time theta in [0, 1].
     #[inline]
@@ -198,9 +228,9 @@ impl<T: Real, const N: usize> Dense<T, N> {
         }
         y
     }
-    /// The whole state at absolute time t (inside the step).
+    /// The whole state at time t (inside the step).
     pub fn at(&self, t: T) -> [T; N] {
-        self.at_theta((t - self.t0) / self.h)
+        self.at_theta(self.theta_at(t))
     }
     /// State at the start of the step.
     pub fn y0(&self) -> [T; N] {
@@ -214,7 +244,7 @@ impl<T: Real, const N: usize> Dense<T, N> {
         }
         y
     }
-    /// End time of the step.
+    /// End of the step in the integration variable.
     pub fn t1(&self) -> T {
         self.t0 + self.h
     }

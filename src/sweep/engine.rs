@@ -19,6 +19,7 @@ use crate::backend::Backend;
 use crate::error::Error;
 use crate::model::{Cases, CaseOutcome, Eval, Model, Precision};
 use crate::scene::FailurePolicy;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Options of a run.
@@ -261,7 +262,10 @@ impl<M: Model> ChunkRun<'_, M> {
         let mut outs = sw.model.evaluate(&sw.space, Cases::Range(r.clone()), &self.backend.eval(report))?;
         let retried = apply_policy(sw, self.policy, r.start, &mut outs, self.can_retry)?;
         let elapsed = t.elapsed().as_secs_f64();
-        let rows: Vec<Vec<crate::output::table::Cell>> = if sw.env.output.results { outs.iter().enumerate().map(|(j, o)| sw.row(r.start + j, o)).collect() } else { vec![] };
+        // Rows and their text in parallel (on the default sweep one chunk of 13,924 rows took
+        // 65 ms on one thread after the cases' 1 s).
+        let rows: Vec<Vec<crate::output::table::Cell>> =
+            if sw.env.output.results { outs.par_iter().enumerate().map(|(j, o)| sw.row(r.start + j, o)).collect() } else { vec![] };
         let row_of = |case: usize| if rows.is_empty() { sw.row(case, &outs[case - r.start]) } else { rows[case - r.start].clone() };
         let mut part = Partial::of(sw, r.start, &outs, elapsed, &row_of);
         part.retried = retried;
@@ -277,7 +281,7 @@ impl<M: Model> ChunkRun<'_, M> {
             rows: sw.env.output.results,
             sha256: String::new(),
         };
-        let text: Vec<Vec<String>> = rows.iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
+        let text: Vec<Vec<String>> = rows.par_iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
         chunk::write(&chunk::path(self.dir, r.start), &header, &text, &part)?;
         Ok((part, outs))
     }

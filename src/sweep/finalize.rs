@@ -516,29 +516,42 @@ fn write_report<M: Model>(sw: &Sweep<M>, fin: &Finish, out: &Path, s: &serde_jso
 /// Write every view's heatmap matrices (CSV) and figures (PNG and/or SVG), and with slice tables the
 /// view's rows; returns the file names.
 fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<usize>, sense: Sense, metric: &str) -> Result<Vec<String>, Error> {
-    let mut files = vec![];
+    use rayon::prelude::*;
     let header: Vec<String> = sw.header().into_iter().map(|c| c.name).collect();
-    for v in &views.views {
-        let (ya, xa) = (&sw.space.axes[v.rows], &sw.space.axes[v.cols]);
-        if let Some(t) = &v.table {
-            let name = format!("slice-{}-{}.csv", ya.name, xa.name);
-            write_atomic(&out.join(&name), |w| {
-                let mut cw = csv::Writer::from_writer(w);
-                cw.write_record(&header)?;
-                for r in t {
-                    cw.write_record(r)?;
-                }
-                cw.flush()
-            })?;
-            files.push(name);
+    // Every table and figure is its own file: written in parallel (on the default sweep 60 ms
+    // of PNG and SVG on one thread), listed in a fixed order.
+    let mut jobs: Vec<(usize, Option<usize>)> = vec![];
+    for (i, v) in views.views.iter().enumerate() {
+        if v.table.is_some() {
+            jobs.push((i, None));
         }
-        let nc = xa.values.len();
-        let optimum = best.and_then(|b| v.cases.iter().position(|&c| c == b)).map(|k| (k / nc, k % nc));
-        for (m, name) in views.metrics.iter().enumerate() {
+        jobs.extend((0..views.metrics.len()).map(|m| (i, Some(m))));
+    }
+    let written: Vec<Vec<String>> = jobs
+        .par_iter()
+        .map(|&(i, m)| -> Result<Vec<String>, Error> {
+            let v = &views.views[i];
+            let (ya, xa) = (&sw.space.axes[v.rows], &sw.space.axes[v.cols]);
+            let Some(m) = m else {
+                let name = format!("slice-{}-{}.csv", ya.name, xa.name);
+                let t = v.table.as_deref().unwrap_or_default();
+                write_atomic(&out.join(&name), |w| {
+                    let mut cw = csv::Writer::from_writer(w);
+                    cw.write_record(&header)?;
+                    for r in t {
+                        cw.write_record(r)?;
+                    }
+                    cw.flush()
+                })?;
+                return Ok(vec![name]);
+            };
+            let nc = xa.values.len();
+            let optimum = best.and_then(|b| v.cases.iter().position(|&c| c == b)).map(|k| (k / nc, k % nc));
+            let name = &views.metrics[m];
             let values = &v.values[m];
             let csv_name = format!("heatmap-{name}{}.csv", v.suffix);
             write_matrix(&out.join(&csv_name), (&ya.name, &ya.values), (&xa.name, &xa.values), values)?;
-            files.push(csv_name);
+            let mut files = vec![csv_name];
             let (shown, label) = sw.model.display(name, values);
             let hm = Heatmap {
                 values: &shown,
@@ -556,8 +569,9 @@ fn write_views<M: Model>(sw: &Sweep<M>, views: &Views, out: &Path, best: Option<
                 marks_label: String::new(),
             };
             files.extend(figure::save(&hm, out, &format!("heatmap-{name}{}", v.suffix), &sw.env.output.figures)?);
-        }
-    }
-    Ok(files)
+            Ok(files)
+        })
+        .collect::<Result<_, Error>>()?;
+    Ok(written.concat())
 }
 

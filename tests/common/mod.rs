@@ -27,7 +27,7 @@ pub fn events(n: usize) -> EventSpec {
 pub fn solver(method: Method) -> SolverSettings {
     // The reference runs of the tests: from rest, at least 2 cycles (the scene default is the
     // drained start with 1; tests/start.rs compares the two).
-    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000, accelerate: true, start: Start::Rest }
+    SolverSettings { method, cycles: None, steady_tol: 1e-10, min_cycles: 2, max_cycles: 200, max_steps: 50_000_000, accelerate: true, start: Start::Rest, warp: 0.0 }
 }
 
 pub fn rodas(rtol: f64) -> Method {

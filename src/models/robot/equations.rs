@@ -514,6 +514,27 @@ impl<T: Real, const N: usize> OdeSystem<T, N> for Robot<T, N> {
 /// when every valve lets its actuator drain within the low phase. None where a level is not
 /// crossed within 4 of where its scan starts.
 pub fn drained_state(p: &RobotParams, u_hi: f64, u_lo: f64) -> Option<Vec<f64>> {
+    // A sweep's cases mostly share their accumulators and input levels, and the scans cost
+    // ~2,400 polynomial evaluations a case (3.5 % of the default sweep): each thread keeps its
+    // last answer (the function is pure, so results do not depend on it).
+    type Memo = Option<(Vec<Vec<f64>>, f64, f64, Option<Vec<f64>>)>;
+    thread_local! {
+        static LAST: std::cell::RefCell<Memo> = const { std::cell::RefCell::new(None) };
+    }
+    LAST.with(|m| {
+        let mut m = m.borrow_mut();
+        if let Some((c, hi, lo, x)) = m.as_ref() {
+            if *c == p.coeffs && hi.to_bits() == u_hi.to_bits() && lo.to_bits() == u_lo.to_bits() {
+                return x.clone();
+            }
+        }
+        let x = drained_state_of(p, u_hi, u_lo);
+        *m = Some((p.coeffs.clone(), u_hi, u_lo, x.clone()));
+        x
+    })
+}
+
+fn drained_state_of(p: &RobotParams, u_hi: f64, u_lo: f64) -> Option<Vec<f64>> {
     (0..p.n())
         .map(|i| {
             let f = |x: f64| p.pressure(i, 1.0 + x);

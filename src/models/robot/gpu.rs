@@ -58,6 +58,12 @@ pub struct BatchKey {
     /// the pressure differences in double-f32 (shaders/robot/diffs_wide.wgsl); false: the
     /// plain differences (shaders/robot/diffs.wgsl).
     pub wide: bool,
+    /// The pieces say whether they are integrated in warped time (`warped`, the adaptive
+    /// kernel's; solver.warp splits each edge piece); false for RK4, which steps in t.
+    pub warp: bool,
+    /// Some piece is warped (the pipeline override WARP: without it the kernel compiles
+    /// without the warp's code; on lavapipe its f32 form otherwise ran 2.9x slower).
+    pub warped: bool,
 }
 
 impl BatchKey {
@@ -75,12 +81,14 @@ fn model_fields(n: usize, order: usize) -> Layout {
 }
 
 /// One input piece of a cycle: length (s), input at its start and slope (scaled), window
-/// (0 inflate, 1 deflate); with `wide` also the piece's expansion (Robot::expansion): whether
+/// (0 inflate, 1 deflate); with `warp` whether it is warped (1: integrated in s with
+/// t = s^2, crate::ode::warp); with `wide` also the piece's expansion (Robot::expansion): whether
 /// it has one (1) or uses the plain differences (0), the level u_ref, the expansion points x0
 /// and the coefficients in two f32 halves, dh (the f32 rounding, as the CPU's f32 robot holds
 /// them) and dl (the rest of the f64 value).
 pub fn piece_layout(k: &BatchKey) -> Layout {
     let l = Layout::new("PC").field("len", 1).field("u0", 1).field("slope", 1).field("window", 1);
+    let l = if k.warp { l.field("warped", 1) } else { l };
     if k.wide {
         l.field("expanded", 1).field("uref", 1).field("x0", k.n).field("dh", k.n * k.order).field("dl", k.n * k.order)
     } else {
@@ -277,6 +285,7 @@ pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     if method != MethodKind::Rk4 {
         k = k
             .constant("METHOD", if method == MethodKind::Dopri5 { 1 } else { 0 })
+            .constant("WARP", u32::from(key.warped))
             .constant("EXPO_N", dyadic(0.2 - 0.75 * 0.04, DYADIC_BITS))
             .constant("BETA_N", dyadic(0.04, DYADIC_BITS))
             .constant("INIT_N", dyadic(0.2, 8));
@@ -310,7 +319,7 @@ fn require_double_f32(ctx: &GpuContext, key: &BatchKey) -> Result<(), GpuError> 
 /// One case's model parameters (the `a`..`pt_isqrt` fields), its pieces and its batch key,
 /// for a kernel in f64 or f32.
 fn pack_robot(c: &Case, f64_: bool) -> Result<(Vec<f64>, Vec<f64>, BatchKey), GpuError> {
-    let spans = c.robot.input.spans();
+    let spans = c.solver.spans(&c.robot.input);
     let n = c.robot.n();
     let Some(first) = spans.first() else { return Err(GpuError::Unsupported("an input without pieces".into())) };
     let (v, order, law, _) = gpu_params_on(&c.robot, first);
@@ -322,6 +331,8 @@ fn pack_robot(c: &Case, f64_: bool) -> Result<(Vec<f64>, Vec<f64>, BatchKey), Gp
         roles: [c.events.front, c.events.extender, c.events.rear],
         min_cycles: c.solver.min_cycles,
         wide: BatchKey::wide_for(f64_, law),
+        warp: c.solver.method.rtol().is_some(),
+        warped: spans.iter().any(|s| s.warped),
     };
     let head = v[..v.len() - 2].to_vec();
     let c_at = 2 * n;
@@ -338,6 +349,9 @@ fn pack_robot(c: &Case, f64_: bool) -> Result<(Vec<f64>, Vec<f64>, BatchKey), Gp
         rec[pl.at("u0")] = v[len - 2];
         rec[pl.at("slope")] = v[len - 1];
         rec[pl.at("window")] = if sp.window == Window::Inflate { 0.0 } else { 1.0 };
+        if key.warp {
+            rec[pl.at("warped")] = if sp.warped { 1.0 } else { 0.0 };
+        }
         if key.wide {
             let (dh, dl) = (pl.at("dh"), pl.at("dl"));
             match f32_expansion_on(&c.robot, sp) {

@@ -93,6 +93,11 @@ pub struct Span {
     pub kind: u8,
     /// Parameters in Pa (see [`Piece`]).
     pub p: [f64; 3],
+    /// Whether the span starts at a breakpoint where u or du/dt jumps (square and trapezoid
+    /// pieces; a sine is smooth across its split).
+    pub edge: bool,
+    /// Whether the span is integrated in the warped time t - t0 = s^2 (crate::ode::warp).
+    pub warped: bool,
 }
 
 impl Span {
@@ -130,7 +135,7 @@ impl Waveform {
     pub fn spans(&self) -> Vec<Span> {
         let (lo, hi, p) = (self.low, self.high, self.period);
         let tf = self.fall_time();
-        let lin = |t0: f64, t1: f64, w: Window, u0: f64, slope: f64| Span { t0, t1, window: w, kind: 0, p: [u0, slope, t0] };
+        let lin = |t0: f64, t1: f64, w: Window, u0: f64, slope: f64| Span { t0, t1, window: w, kind: 0, p: [u0, slope, t0], edge: true, warped: false };
         match self.kind {
             WaveKind::Square => vec![lin(0.0, tf, Window::Inflate, hi, 0.0), lin(tf, p, Window::Deflate, lo, 0.0)],
             WaveKind::Sine => {
@@ -138,8 +143,8 @@ impl Waveform {
                 let mid = 0.5 * (lo + hi);
                 let amp = 0.5 * (hi - lo);
                 vec![
-                    Span { t0: 0.0, t1: tf, window: Window::Inflate, kind: 1, p: [mid, amp, w] },
-                    Span { t0: tf, t1: p, window: Window::Deflate, kind: 1, p: [mid, amp, w] },
+                    Span { t0: 0.0, t1: tf, window: Window::Inflate, kind: 1, p: [mid, amp, w], edge: false, warped: false },
+                    Span { t0: tf, t1: p, window: Window::Deflate, kind: 1, p: [mid, amp, w], edge: false, warped: false },
                 ]
             }
             WaveKind::Trapezoid => {
@@ -157,6 +162,25 @@ impl Waveform {
             }
         }
     }
+}
+
+/// The spans an adaptive integrator runs on: each span that starts at an edge is split into
+/// its first `tau` seconds (at most half the span), integrated in the warped time
+/// (crate::ode::warp: the flows after an edge are roots of the elapsed time), and the rest,
+/// so that the number of spans depends on the waveform only (GPU batches share it).
+/// `tau` = 0 returns the spans as they are. The input on both parts is the span's own.
+pub fn warped_spans(spans: &[Span], tau: f64) -> Vec<Span> {
+    let mut out = Vec::with_capacity(2 * spans.len());
+    for s in spans {
+        if tau > 0.0 && s.edge && s.t1 > s.t0 {
+            let mid = s.t0 + tau.min(0.5 * (s.t1 - s.t0));
+            out.push(Span { t1: mid, warped: true, ..*s });
+            out.push(Span { t0: mid, edge: false, warped: false, ..*s });
+        } else {
+            out.push(*s);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -185,5 +209,26 @@ mod tests {
             assert!((ua - ub).abs() < 1e-9, "{ua} vs {ub}");
         }
         assert!((s.last().unwrap().t1 - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn warped_spans_split_edges_only_and_keep_the_input() {
+        let sq = Waveform { kind: WaveKind::Square, low: 0.0, high: 83e3, period: 2.0, duty: 0.5, rise: 0.0 };
+        let w = warped_spans(&sq.spans(), 2e-3);
+        assert_eq!(w.len(), 4);
+        assert!(w[0].warped && !w[1].warped && w[2].warped && !w[3].warped);
+        assert_eq!((w[0].t0, w[0].t1, w[1].t0, w[1].t1), (0.0, 2e-3, 2e-3, 1.0));
+        assert_eq!(w[1].u_at(0.5), sq.value(0.5));
+        assert_eq!(warped_spans(&sq.spans(), 0.0).len(), 2);
+        let tr = Waveform { kind: WaveKind::Trapezoid, low: 1e3, high: 5e4, period: 2.0, duty: 0.5, rise: 0.1 };
+        let w = warped_spans(&tr.spans(), 2e-3);
+        assert_eq!(w.len(), 8);
+        assert!((w[1].u_at(0.05) - tr.value(0.05)).abs() < 1e-9);
+        let sine = Waveform { kind: WaveKind::Sine, low: 0.0, high: 1e4, period: 2.0, duty: 0.5, rise: 0.0 };
+        assert_eq!(warped_spans(&sine.spans(), 2e-3).len(), 2);
+        // A span shorter than 2 tau is split at its middle.
+        let w = warped_spans(&tr.spans(), 0.06);
+        assert_eq!(w.len(), 8);
+        assert_eq!((w[0].t1, w[2].t1), (0.05, 0.16));
     }
 }

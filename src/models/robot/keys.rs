@@ -66,6 +66,8 @@ pub enum Key {
     Dt,
     /// solver.steady_tol
     SteadyTol,
+    /// solver.warp
+    Warp,
     /// solver.cycles (a whole number; 0 means: run to the steady state)
     Cycles,
     /// solver.max_cycles
@@ -145,6 +147,7 @@ pub fn parse_key(key: &str, n: usize, orders: &[usize]) -> Result<Key, String> {
         ("solver", None, "atol") => Key::Atol,
         ("solver", None, "dt") => Key::Dt,
         ("solver", None, "steady_tol") => Key::SteadyTol,
+        ("solver", None, "warp") => Key::Warp,
         ("solver", None, "cycles") => Key::Cycles,
         ("solver", None, "max_cycles") => Key::MaxCycles,
         _ => return Err(unknown()),
@@ -195,6 +198,7 @@ impl Key {
             Key::Atol => "solver.atol".into(),
             Key::Dt => "solver.dt".into(),
             Key::SteadyTol => "solver.steady_tol".into(),
+            Key::Warp => "solver.warp".into(),
             Key::Cycles => "solver.cycles".into(),
             Key::MaxCycles => "solver.max_cycles".into(),
         }

@@ -285,7 +285,7 @@ impl Model for RobotModel {
         let mut m = json!({
             "solver": {
                 "method": b.method, "rtol": b.rtol, "atol": b.atol, "dt": b.dt, "cycles": b.cycles,
-                "steady_tol": b.steady_tol, "min_cycles": b.min_cycles, "start": b.start.as_str(), "max_cycles": b.max_cycles, "max_steps": b.max_steps,
+                "steady_tol": b.steady_tol, "min_cycles": b.min_cycles, "start": b.start.as_str(), "warp": b.warp, "max_cycles": b.max_cycles, "max_steps": b.max_steps,
             },
             "nonmonotone_cases": t.nonmonotone,
             "work": work,

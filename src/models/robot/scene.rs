@@ -123,6 +123,8 @@ pub struct Params {
     pub accelerate: bool,
     /// The first cycle's start.
     pub start: super::sim::Start,
+    /// Seconds after each input edge integrated in warped time (0 = off).
+    pub warp: f64,
     /// `solver.cycles` as last set (checked to be a whole number).
     pub cycles_raw: f64,
     /// `solver.max_cycles` as last set.
@@ -204,6 +206,7 @@ impl Params {
             Key::Atol => self.atol = v,
             Key::Dt => self.dt = v,
             Key::SteadyTol => self.steady_tol = v,
+            Key::Warp => self.warp = v,
             Key::Cycles => {
                 self.cycles = if v == 0.0 { None } else { Some(whole(v)) };
                 self.cycles_raw = v;
@@ -344,6 +347,9 @@ impl Params {
             }
         }
         pos(self.steady_tol, || "solver.steady_tol".into())?;
+        if !(self.warp.is_finite() && self.warp >= 0.0 && self.warp < 0.25 * self.period) {
+            return bad("solver.warp", format!("expected seconds in [0, period / 4 = {}), got {}", 0.25 * self.period, self.warp));
+        }
         if self.min_cycles == 0 || self.max_cycles < self.min_cycles {
             return bad("solver.max_cycles", format!("expected 1 <= min_cycles ({}) <= max_cycles ({})", self.min_cycles, self.max_cycles));
         }
@@ -415,6 +421,7 @@ impl Params {
             max_steps: self.max_steps,
             accelerate: self.accelerate,
             start: self.start,
+            warp: self.warp,
         };
         Case { robot, events, solver }
     }
@@ -532,6 +539,7 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(Params, OutputSpec, 
             max_steps: s.max_steps.unwrap_or(10_000_000),
             accelerate: s.accelerate.unwrap_or(true),
             start: s.start.unwrap_or(super::sim::Start::Drained),
+            warp: s.warp.unwrap_or(DEFAULT_WARP),
             cycles_raw: s.cycles.unwrap_or(0) as f64,
             max_cycles_raw: s.max_cycles.unwrap_or(200) as f64,
         };
@@ -573,7 +581,7 @@ impl Params {
             Key::Coeff(i, _) => b.accumulators[i].unit.clone(),
             Key::Laminar => b.laminar_unit.0.clone(),
             Key::Low | Key::Amplitude => b.input_unit.0.clone(),
-            Key::Period | Key::Rise | Key::Dt => "s".into(),
+            Key::Period | Key::Rise | Key::Dt | Key::Warp => "s".into(),
             Key::Frequency => "Hz".into(),
             Key::LocoAlpha | Key::LocoBeta => "deg".into(),
             Key::LocoLength => "m".into(),
@@ -587,14 +595,15 @@ impl Params {
 /// The robot's accuracy presets (`--accuracy`): RODAS4 at three tolerances chosen from the
 /// work-precision study of the default scene (`softsweep bench`, docs/PERFORMANCE.md, which
 /// records the measured error and speed of each): (rtol, atol, steady_tol), atol = rtol / 100
-/// and steady_tol = rtol / 5. `fast` is rtol 2e-7: RODAS4 on this model has an accuracy cliff
-/// between rtol 3e-7 (max |dJ_vol| 5e-6 on the benchmark sample) and 5e-7 (6e-4); looser
-/// settings save few steps (steps grow only as rtol^-0.2) and cost 100x in error.
-/// `balanced` is the default scene's rtol 5e-8, `precise` 1e-10.
+/// and steady_tol = rtol / 5; each with the default warp after the input edges. `fast` is
+/// rtol 2e-6 (max |dJ_vol| 1.1e-6 on the default grid; looser settings save no steps: at 5e-6
+/// the rejections grow), `balanced` the default scene's rtol 5e-7 (2.9e-7), `precise` 1e-10.
+/// (Before the warp, RODAS4 had an accuracy cliff between rtol 3e-7 and 5e-7: 5e-6 against
+/// 6e-4 on the benchmark sample, from the steps after the edges.)
 pub fn accuracy_settings(a: crate::model::Accuracy) -> (f64, f64, f64) {
     use crate::model::Accuracy;
     let rtol = match a {
-        Accuracy::Fast => 2e-7,
+        Accuracy::Fast => 2e-6,
         Accuracy::Balanced => DEFAULT_RTOL,
         Accuracy::Precise => 1e-10,
     };
@@ -602,7 +611,10 @@ pub fn accuracy_settings(a: crate::model::Accuracy) -> (f64, f64, f64) {
 }
 
 /// Default relative tolerance (see docs/PERFORMANCE.md for the measurement behind it).
-pub const DEFAULT_RTOL: f64 = 5e-8;
+pub const DEFAULT_RTOL: f64 = 5e-7;
+/// Default warped interval after each input edge in s (crate::ode::warp; docs/PERFORMANCE.md
+/// measures it).
+pub const DEFAULT_WARP: f64 = 2e-3;
 /// Default steady-state tolerance on V.
 pub const DEFAULT_STEADY_TOL: f64 = 1e-8;
 

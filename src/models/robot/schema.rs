@@ -220,6 +220,9 @@ pub struct SolverSpec {
     pub min_cycles: Option<u32>,
     /// The state cycle 1 starts from: "drained" (default) or "rest".
     pub start: Option<super::sim::Start>,
+    /// Seconds after each edge of the input integrated in the warped time t = s^2, where the
+    /// flows are roots of the elapsed time (default 2e-3; 0 = off; adaptive methods only).
+    pub warp: Option<f64>,
     /// Cycle cap (default 200).
     pub max_cycles: Option<u32>,
     /// Step budget per case (default 10,000,000).

@@ -5,8 +5,9 @@
 //! Time is cycle-local (each cycle runs on [0, period]), so event times are those of Fig. 12
 //! and f32 keeps its resolution over any number of cycles.
 
+use crate::ode::warp::integrate_warped;
 use crate::ode::{integrate, Budget, Dense, Failure, Method, Observer, Stats};
-use super::input::{Span, Window};
+use super::input::{warped_spans, Span, Waveform, Window};
 use super::equations::{dispatch_n, Robot, RobotParams};
 use crate::model::Precision;
 use crate::real::Real;
@@ -50,6 +51,19 @@ pub struct SolverSettings {
     pub accelerate: bool,
     /// The state cycle 1 starts from.
     pub start: Start,
+    /// Seconds after each input edge integrated in the warped time t = s^2
+    /// (crate::ode::warp; adaptive methods only, 0 = off).
+    pub warp: f64,
+}
+
+impl SolverSettings {
+    /// The spans one cycle is integrated on: the input's smooth pieces, with the first `warp`
+    /// seconds after each edge split off and warped when the method is adaptive (RK4's fixed
+    /// step is a step in t).
+    pub fn spans(&self, input: &Waveform) -> Vec<Span> {
+        let tau = if self.method.rtol().is_some() { self.warp } else { 0.0 };
+        warped_spans(&input.spans(), tau)
+    }
 }
 
 /// The state the first cycle starts from (`solver.start`).
@@ -275,7 +289,7 @@ impl<T: Real, const N: usize> CycleObserver<T, N> {
 
 #[inline]
 fn locate<T: Real, const N: usize>(d: &Dense<T, N>, comp: usize, level: T, dir: i32, ext: usize, offset: f64) -> Option<(f64, T)> {
-    d.crossing(comp, level, dir).map(|th| (offset + (d.t0 + th * d.h).f64(), d.comp(ext, th)))
+    d.crossing(comp, level, dir).map(|th| (offset + d.time(th).f64(), d.comp(ext, th)))
 }
 
 impl<T: Real, const N: usize> Observer<T, N> for CycleObserver<T, N> {
@@ -334,7 +348,7 @@ impl<T: Real, const N: usize> Sampler<'_, T, N> {
 
 impl<T: Real, const N: usize> Observer<T, N> for Sampler<'_, T, N> {
     fn step(&mut self, d: &Dense<T, N>) {
-        let (t0, t1) = (self.piece_t0 + d.t0.f64(), self.piece_t0 + d.t1().f64());
+        let (t0, t1) = (self.piece_t0 + d.time(T::zero()).f64(), self.piece_t0 + d.time(T::one()).f64());
         loop {
             let ts = self.next as f64 * self.dt;
             if ts > t1 + 1e-12 * self.dt {
@@ -371,14 +385,16 @@ struct MassObserver<'a, T: Real, const N: usize> {
 
 impl<T: Real, const N: usize> Observer<T, N> for MassObserver<'_, T, N> {
     fn step(&mut self, d: &Dense<T, N>) {
-        let h = d.h.f64();
-        let q0 = self.robot.flows(d.t0, &d.y0())[0];
-        let q1 = self.robot.flows(d.t1(), &d.y1())[0];
-        let half = T::c(0.5);
-        let qm = self.robot.flows(d.t0 + half * d.h, &d.at_theta(half))[0];
-        self.inflow += 0.5 * h * (q0 + q1);
-        self.throughput += 0.5 * h * (q0.abs() + q1.abs());
-        self.quadrature += h * (0.5 * (q0 + q1) - qm).abs();
+        // In the step's variable theta: integral of q dt = integral of q dt/dtheta dtheta
+        // (dt/dtheta = h, or h 2 s on a warped step, where q dt/dtheta is smooth).
+        let (zero, half, one) = (T::zero(), T::c(0.5), T::one());
+        let (w0, wm, w1) = (d.dtime(zero).f64(), d.dtime(half).f64(), d.dtime(one).f64());
+        let q0 = self.robot.flows(d.time(zero), &d.y0())[0] * w0;
+        let q1 = self.robot.flows(d.time(one), &d.y1())[0] * w1;
+        let qm = self.robot.flows(d.time(half), &d.at_theta(half))[0] * wm;
+        self.inflow += 0.5 * (q0 + q1);
+        self.throughput += 0.5 * (q0.abs() + q1.abs());
+        self.quadrature += (0.5 * (q0 + q1) - qm).abs();
     }
 }
 
@@ -647,11 +663,11 @@ fn run_inner<T: Real, const N: usize>(
     let robot = Robot::<T, N>::new(p);
     let method = clamp_tolerances::<T>(s.method);
     let s = &SolverSettings { method, ..*s };
-    let spans: Vec<Span> = p.input.spans();
-    // (cycle-local start, piece length, window, robot on the piece); integration runs in
-    // piece-local time [0, length].
-    let pieces: Vec<(f64, T, Window, Robot<T, N>)> =
-        spans.iter().map(|sp| (sp.t0, T::c(sp.t1 - sp.t0), sp.window, robot.on(sp))).collect();
+    let pieces: Vec<CyclePiece<T, N>> = s
+        .spans(&p.input)
+        .iter()
+        .map(|sp| CyclePiece { t0: sp.t0, len: T::c(sp.t1 - sp.t0), window: sp.window, sys: robot.on(sp), warped: sp.warped })
+        .collect();
     let mut y = [T::zero(); N];
     for (yi, x) in y.iter_mut().zip(start_state(p, s.start)) {
         *yi = T::c(x);
@@ -679,22 +695,21 @@ fn run_inner<T: Real, const N: usize>(
         let mut obs = CycleObserver::new(ev, &y);
         let mut sampler = Sampler { robot: &robot, next: 0, dt: period / (samples_per_cycle.max(1) as f64), offset: (cycle - 1) as f64 * period, piece_t0: 0.0, out: vec![] };
         let mut mass = MassObserver { robot: &robot, inflow: 0.0, throughput: 0.0, quadrature: 0.0 };
-        for (t0, len, w, sys) in &pieces {
-            obs.window = *w;
-            obs.offset = *t0;
-            mass.robot = sys;
+        for pc in &pieces {
+            obs.window = pc.window;
+            obs.offset = pc.t0;
+            mass.robot = &pc.sys;
             let all = matches!(record, Record::AllCycles { .. });
             if all {
-                sampler.robot = sys;
-                sampler.piece_t0 = *t0;
+                sampler.robot = &pc.sys;
+                sampler.piece_t0 = pc.t0;
             }
+            let m = &s.method;
             let r = match (all, check_mass) {
-                (false, false) => integrate(&s.method, sys, T::zero(), *len, y, &mut obs, &mut stats, &mut budget),
-                (true, false) => integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut sampler), &mut stats, &mut budget),
-                (false, true) => integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut mass), &mut stats, &mut budget),
-                (true, true) => {
-                    integrate(&s.method, sys, T::zero(), *len, y, &mut Both(&mut obs, &mut Both(&mut sampler, &mut mass)), &mut stats, &mut budget)
-                }
+                (false, false) => pc.integrate(m, y, &mut obs, &mut stats, &mut budget),
+                (true, false) => pc.integrate(m, y, &mut Both(&mut obs, &mut sampler), &mut stats, &mut budget),
+                (false, true) => pc.integrate(m, y, &mut Both(&mut obs, &mut mass), &mut stats, &mut budget),
+                (true, true) => pc.integrate(m, y, &mut Both(&mut obs, &mut Both(&mut sampler, &mut mass)), &mut stats, &mut budget),
             };
             match r {
                 Ok(y1) => y = y1,
@@ -809,9 +824,31 @@ impl<T: Real, const N: usize, A: Observer<T, N>, B: Observer<T, N>> Observer<T, 
     }
 }
 
+/// One piece of a cycle as the integrator runs it: its cycle-local start, its length in t,
+/// its event window, the robot on its input, and whether it is integrated in warped time.
+struct CyclePiece<T: Real, const N: usize> {
+    t0: f64,
+    len: T,
+    window: Window,
+    sys: Robot<T, N>,
+    warped: bool,
+}
+
+impl<T: Real, const N: usize> CyclePiece<T, N> {
+    /// Integrate the piece from y in piece-local time [0, len].
+    #[inline(always)]
+    fn integrate<O: Observer<T, N>>(&self, method: &Method, y: [T; N], obs: &mut O, stats: &mut Stats, budget: &mut Budget) -> Result<[T; N], Failure> {
+        if self.warped {
+            integrate_warped(method, &self.sys, self.len, y, obs, stats, budget)
+        } else {
+            integrate(method, &self.sys, T::zero(), self.len, y, obs, stats, budget)
+        }
+    }
+}
+
 fn sample_cycle<T: Real, const N: usize>(
     robot: &Robot<T, N>,
-    pieces: &[(f64, T, Window, Robot<T, N>)],
+    pieces: &[CyclePiece<T, N>],
     method: &Method,
     y0: [T; N],
     period: f64,
@@ -821,10 +858,10 @@ fn sample_cycle<T: Real, const N: usize>(
     let mut stats = Stats::default();
     let mut budget = Budget { steps_left: u64::MAX };
     let mut sampler = Sampler { robot, next: 0, dt: period / samples as f64, offset: 0.0, piece_t0: 0.0, out: vec![] };
-    for (t0, len, _, sys) in pieces {
-        sampler.robot = sys;
-        sampler.piece_t0 = *t0;
-        match integrate(method, sys, T::zero(), *len, y, &mut sampler, &mut stats, &mut budget) {
+    for pc in pieces {
+        sampler.robot = &pc.sys;
+        sampler.piece_t0 = pc.t0;
+        match pc.integrate(method, y, &mut sampler, &mut stats, &mut budget) {
             Ok(y1) => y = y1,
             Err(_) => break,
         }
