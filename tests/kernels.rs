@@ -50,7 +50,7 @@ fn layout_used(l: &Layout, wgsl: &str, what: &str) {
 fn keys() -> Vec<BatchKey> {
     [(1, 1, 2, 0, false), (3, 4, 2, 1, false), (8, 8, 4, 2, false), (2, 3, 4, 0, false), (3, 4, 2, 0, true), (8, 8, 4, 0, true)]
         .into_iter()
-        .map(|(n, order, pieces, law, wide)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2, wide, warp: true, warped: n != 8 })
+        .map(|(n, order, pieces, law, wide)| BatchKey { n, order, law, pieces, roles: [0, (n - 1).min(1), n - 1], min_cycles: 2, wide, warp: true })
         .collect()
 }
 

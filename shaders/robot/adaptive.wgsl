@@ -20,8 +20,6 @@
 // small, 5 non-finite.
 
 override METHOD: u32;
-// 1: some piece of the batch is warped (else the warp's code folds away).
-override WARP: u32;
 override FRONT: u32;
 override EXT: u32;
 override REAR: u32;
@@ -409,7 +407,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var errold = st[sb + ST_ERROLD];
 
     var pc = IN_PIECES + PC_STRIDE * piece;
-    warped = WARP == 1u && prm(pc + PC_WARPED) != REAL(0.0);
+    warped = prm(pc + PC_WARPED) != REAL(0.0);
     var len = piece_len(pc);
     u0 = prm(pc + PC_U0);
     slope = prm(pc + PC_SLOPE);
@@ -432,7 +430,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (t < REAL(0.0)) {
             // Start the piece.
             pc = IN_PIECES + PC_STRIDE * piece;
-            warped = WARP == 1u && prm(pc + PC_WARPED) != REAL(0.0);
+            warped = prm(pc + PC_WARPED) != REAL(0.0);
             len = piece_len(pc);
             u0 = prm(pc + PC_U0);
             slope = prm(pc + PC_SLOPE);

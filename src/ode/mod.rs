@@ -210,7 +210,7 @@ impl<T: Real, const N: usize> Dense<T, N> {
     /// The normalised step position of time t (the inverse of [`Dense::time`]).
     #[inline]
     pub fn theta_at(&self, t: T) -> T {
-        let s = if self.warped { t.max(T::zero()).sqrt() } else { t };
+        let s = if self.warped { warp::unwarp(t) } else { t };
         (s - self.t0) / self.h
     }
     /// Component `i` at normalised time theta in [0, 1].

@@ -1,5 +1,5 @@
 //! Warped time after a breakpoint of the input: the interval [0, tau] of a piece is integrated
-//! in s with t = s^2 ([`WARP_POWER`]), dy/ds = 2 s f(s^2, y).
+//! in s with t = s^2 ([`warp_map`], [`unwarp`]), dy/ds = 2 s f(s^2, y).
 //!
 //! Why: right after a jump of the source pressure, a valve whose pressure difference was zero
 //! starts to flow like a root of the elapsed time. In the serial chain of seed 000 (eq. 21,
@@ -24,13 +24,16 @@
 use super::{integrate, Budget, Dense, Failure, Method, Observer, OdeSystem, Stats, Tridiag};
 use crate::real::Real;
 
-/// The power k of the warp t = s^k.
-pub const WARP_POWER: i32 = 2;
-
-/// t = s^2 and dt/ds = 2 s.
+/// t = s^2 and dt/ds = 2 s (the one place, with [`unwarp`], that fixes the power).
 #[inline(always)]
 pub fn warp_map<T: Real>(s: T) -> (T, T) {
     (s * s, T::c(2.0) * s)
+}
+
+/// s of time t >= 0: the inverse of [`warp_map`].
+#[inline(always)]
+pub fn unwarp<T: Real>(t: T) -> T {
+    t.max(T::zero()).sqrt()
 }
 
 /// The system y' = f(t, y) in the warped variable: dy/ds = 2 s f(s^2, y).
@@ -99,6 +102,6 @@ pub fn integrate_warped<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer
     stats: &mut Stats,
     budget: &mut Budget,
 ) -> Result<[T; N], Failure> {
-    let s1 = tau.sqrt();
+    let s1 = unwarp(tau);
     integrate(method, &Warped { sys }, T::zero(), s1, y0, &mut WarpObserver(obs), stats, budget)
 }

@@ -61,9 +61,6 @@ pub struct BatchKey {
     /// The pieces say whether they are integrated in warped time (`warped`, the adaptive
     /// kernel's; solver.warp splits each edge piece); false for RK4, which steps in t.
     pub warp: bool,
-    /// Some piece is warped (the pipeline override WARP: without it the kernel compiles
-    /// without the warp's code; on lavapipe its f32 form otherwise ran 2.9x slower).
-    pub warped: bool,
 }
 
 impl BatchKey {
@@ -285,7 +282,6 @@ pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     if method != MethodKind::Rk4 {
         k = k
             .constant("METHOD", if method == MethodKind::Dopri5 { 1 } else { 0 })
-            .constant("WARP", u32::from(key.warped))
             .constant("EXPO_N", dyadic(0.2 - 0.75 * 0.04, DYADIC_BITS))
             .constant("BETA_N", dyadic(0.04, DYADIC_BITS))
             .constant("INIT_N", dyadic(0.2, 8));
@@ -332,7 +328,6 @@ fn pack_robot(c: &Case, f64_: bool) -> Result<(Vec<f64>, Vec<f64>, BatchKey), Gp
         min_cycles: c.solver.min_cycles,
         wide: BatchKey::wide_for(f64_, law),
         warp: c.solver.method.rtol().is_some(),
-        warped: spans.iter().any(|s| s.warped),
     };
     let head = v[..v.len() - 2].to_vec();
     let c_at = 2 * n;
