@@ -476,6 +476,7 @@ impl<T: Real> Controller<T> {
         }
     }
     /// Given the error norm of a step of size h, decide acceptance and propose the next h.
+    #[inline(always)]
     pub fn decide(&mut self, h: T, err: T) -> (bool, T) {
         let err = if err.is_finite() { err } else { T::c(1e10) };
         let e = err.max(T::c(1e-16));

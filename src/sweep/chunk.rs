@@ -9,6 +9,8 @@
 use super::sink::Partial;
 use crate::error::Error;
 use crate::output::atomic::write_atomic;
+use crate::output::table::Cell;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::io::BufRead;
@@ -135,17 +137,10 @@ pub fn read<T: serde::de::DeserializeOwned>(path: &Path, rows: &mut dyn FnMut(&s
     }
 }
 
-/// Write a chunk file atomically.
-/// Write a chunk file atomically (the header's checksum is computed here).
-pub fn write<T: Serialize>(path: &Path, header: &ChunkHeader, rows: &[Vec<String>], footer: &Partial<T>) -> Result<(), Error> {
-    let mut body = vec![];
-    {
-        let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(&mut body);
-        for r in rows {
-            cw.write_record(r).map_err(|e| bad(path, e.to_string()))?;
-        }
-        cw.flush().map_err(|e| io_err(path, e))?;
-    }
+/// Write a chunk file atomically from its rows' CSV text ([`encode_rows`]); the header's
+/// checksum is computed here.
+pub fn write<T: Serialize>(path: &Path, header: &ChunkHeader, rows: Vec<u8>, footer: &Partial<T>) -> Result<(), Error> {
+    let mut body = rows;
     let foot = serde_json::to_string(footer).map_err(|e| bad(path, e.to_string()))?;
     body.extend_from_slice(format!("# {foot}\n").as_bytes());
     let mut h = header.clone();
@@ -154,6 +149,38 @@ pub fn write<T: Serialize>(path: &Path, header: &ChunkHeader, rows: &[Vec<String
         writeln!(w, "# {}", serde_json::to_string(&h).map_err(std::io::Error::other)?)?;
         w.write_all(&body)
     })
+}
+
+/// The CSV text of a chunk's rows (no header line), as [`write`] takes it: encoded in
+/// parallel, a block of rows per task, each field straight from its cell (on the default sweep
+/// 460,000 fields: one `String` each and one writer took 50 ms on one thread after the cases).
+/// The bytes are those of one writer over all rows: a CSV writer's quoting is per field.
+pub fn encode_rows(rows: &[Vec<Cell>]) -> Result<Vec<u8>, String> {
+    struct Field<'a>(std::borrow::Cow<'a, str>);
+    impl AsRef<[u8]> for Field<'_> {
+        fn as_ref(&self) -> &[u8] {
+            self.0.as_bytes()
+        }
+    }
+    let blocks: Vec<Result<Vec<u8>, String>> = rows
+        .par_chunks(256)
+        .map(|block| {
+            let mut buf = Vec::with_capacity(block.len() * 256);
+            {
+                let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(&mut buf);
+                for r in block {
+                    cw.write_record(r.iter().map(|c| Field(c.text()))).map_err(|e| e.to_string())?;
+                }
+                cw.flush().map_err(|e| e.to_string())?;
+            }
+            Ok(buf)
+        })
+        .collect();
+    let mut out = Vec::with_capacity(blocks.iter().map(|b| b.as_ref().map_or(0, |b| b.len())).sum());
+    for b in blocks {
+        out.extend_from_slice(&b?);
+    }
+    Ok(out)
 }
 
 fn hex(b: &[u8]) -> String {
@@ -188,3 +215,35 @@ pub fn remove_temporaries(dir: &Path) -> Result<(), Error> {
     Ok(())
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_encoded_in_blocks_equal_one_writer_over_all_rows() {
+        // More rows than one block, and fields that need quoting, on both sides of a boundary.
+        let rows: Vec<Vec<Cell>> = (0..700)
+            .map(|i| {
+                vec![
+                    Cell::Int(i),
+                    Cell::Float(i as f64 * 1.5e-4),
+                    Cell::Text(format!("a,b \"{i}\"\nline")),
+                    Cell::Str("ok"),
+                    Cell::Empty,
+                    Cell::Float(f64::NAN),
+                ]
+            })
+            .collect();
+        let mut one = vec![];
+        {
+            let mut cw = csv::WriterBuilder::new().has_headers(false).from_writer(&mut one);
+            for r in &rows {
+                cw.write_record(r.iter().map(|c| c.text().into_owned())).unwrap();
+            }
+            cw.flush().unwrap();
+        }
+        assert_eq!(encode_rows(&rows).unwrap(), one);
+        assert!(encode_rows(&[]).unwrap().is_empty());
+    }
+}

@@ -281,8 +281,9 @@ impl<M: Model> ChunkRun<'_, M> {
             rows: sw.env.output.results,
             sha256: String::new(),
         };
-        let text: Vec<Vec<String>> = rows.par_iter().map(|row| row.iter().map(|c| c.text().into_owned()).collect()).collect();
-        chunk::write(&chunk::path(self.dir, r.start), &header, &text, &part)?;
+        let path = chunk::path(self.dir, r.start);
+        let text = chunk::encode_rows(&rows).map_err(|m| Error::Chunk { path: path.clone(), message: m })?;
+        chunk::write(&path, &header, text, &part)?;
         Ok((part, outs))
     }
 }

@@ -84,6 +84,9 @@ pub fn encode_png(px: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, String> {
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        // fdeflate's fast mode: the default sweep's three heatmaps took 35 ms of the run's tail
+        // on one thread at the default level and take 4 ms, for files 1.5x larger (30 -> 47 KB).
+        enc.set_compression(png::Compression::Fast);
         let mut wr = enc.write_header().map_err(|e| e.to_string())?;
         wr.write_image_data(px).map_err(|e| e.to_string())?;
         wr.finish().map_err(|e| e.to_string())?;
