@@ -60,10 +60,21 @@ fn count() -> usize {
 /// Statuses must be identical, except (f32 only, `borderline`) where one side ended at the
 /// cycle cap with a residual within a factor 1.5 of the steady-state tolerance (then which
 /// side of the threshold rounding puts the residual decides the status); at most 1 % of them.
+///
+/// With a `reference` (f32 on the pure law), a case whose two sides stopped their
+/// steady-state iteration after different numbers of cycles is judged against the reference
+/// (the CPU in f64 at the case's tolerance) instead, with the same tolerances, and counts
+/// towards the same event tally; at most 2 % of the cases. The two runs then report
+/// different cycles. In f32 the steady-state tolerance (64 u = 3.8e-6) is the size of the
+/// integrator's own error per cycle (rtol 2e-6), so whether one cycle's change falls below it
+/// depends on where each run's step sequence puts that error, which rounding decides (on 500
+/// pure-law cases three stop one cycle apart: 2 | 3, 18 | 19, 21 | 22 cycles, the
+/// stopping side's residual 1.9e-7 to 1.4e-6). Their events then differ by how far one more
+/// cycle moves them, not by the arithmetic this test checks. Statuses must still agree.
 #[allow(clippy::too_many_arguments)]
-fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, slack: f64, steady_floor: f64) -> (f64, f64) {
+fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, slack: f64, steady_floor: f64, reference: Option<&dyn Fn(&Case) -> Outcome>) -> (f64, f64) {
     let (mut wj, mut wt) = (0.0f64, 0.0f64);
-    let (mut events, mut beyond, mut borderline) = (0, 0, 0);
+    let (mut events, mut beyond, mut borderline, mut other_cycle) = (0, 0, 0, 0);
     for (k, ((c, g), r)) in cs.iter().zip(gpu).zip(cpu).enumerate() {
         let what = || format!("{name} case {k}: K {:?} amp {:.0} Pa period {:.3} s cycles {:?}: gpu {:?} {} | cpu {:?} {}", c.robot.k, c.robot.input.high, c.robot.input.period, c.solver.cycles, g.status, g.message, r.status, r.message);
         if g.status != r.status {
@@ -74,6 +85,22 @@ fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, r
             borderline += 1;
             continue;
         }
+        let reference_run;
+        let r = match reference {
+            Some(f) if g.cycles != r.cycles && c.solver.cycles.is_none() => {
+                reference_run = f(c);
+                eprintln!(
+                    "other cycle: {} (cycles {} | {}, residuals {:.2e} | {:.2e}); f64: {:?} J {} t {:?} {:?} {:?} {:?}",
+                    what(), g.cycles, r.cycles, g.cycle_residual, r.cycle_residual, reference_run.status, reference_run.j_vol,
+                    reference_run.t_b, reference_run.t_c, reference_run.t_e, reference_run.t_f
+                );
+                other_cycle += 1;
+                // Where f64 ends otherwise (f32's steady-state floor can decide a status, as
+                // the laminar test allows), the two f32 runs are compared as before.
+                if reference_run.status == g.status { &reference_run } else { r }
+            }
+            _ => r,
+        };
         if r.status.has_objective() {
             let d = (g.j_vol - r.j_vol).abs();
             wj = wj.max(d);
@@ -93,7 +120,8 @@ fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, r
     }
     assert!(beyond <= (events / 100).max(1), "{name}: {beyond} of {events} event times differ by more than {tt:e} s");
     assert!(borderline * 100 <= cs.len(), "{name}: {borderline} borderline status flips");
-    eprintln!("{name}: {beyond} of {events} event times beyond {tt:e} s");
+    assert!(other_cycle * 50 <= cs.len(), "{name}: {other_cycle} cases stopped after different cycle counts");
+    eprintln!("{name}: {beyond} of {events} event times beyond {tt:e} s; {other_cycle} cases judged against f64 (other cycle count)");
     (wj, wt)
 }
 
@@ -107,7 +135,7 @@ fn rodas4_f64_kernel_matches_the_cpu_on_random_extreme_cases() {
         let gpu = softsweep::models::robot::gpu::run_rodas4(&ctx, &cs, true).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         missing += cpu.iter().filter(|o| o.status == Status::EventMissing).count();
-        let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0);
+        let (wj, wt) = compare(&format!("f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0, None);
         eprintln!("f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
     }
     assert!(missing > n / 10, "the sample must include cases with missing events ({missing})");
@@ -125,7 +153,7 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
         let cpu32: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
         let cpu64: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
         // Against the CPU in f32 (same algorithm, same precision): statuses identical.
-        let (wj32, wt32) = compare(&format!("f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu32, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0);
+        let (wj32, wt32) = compare(&format!("f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu32, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0, None);
         // Against the f64 reference, where both end with the same status (they need not: the
         // steady-state tolerance cannot be tighter than 64 u, 3.8e-6 in f32 against 1e-9 here):
         // J within 1e-3 relative or 1e-6 absolute; event times within 1e-4 s, except slow
@@ -164,7 +192,8 @@ fn rodas4_f32_kernel_matches_the_cpu_on_random_extreme_cases() {
 fn rodas4_f32_kernel_on_the_pure_law_matches_the_cpu_on_random_extreme_cases() {
     let Some(ctx) = gpu_context() else { return };
     // The paper's sqrt law in f32: each piece's expansion and the double-f32 differences
-    // (shaders/robot/diffs_wide.wgsl) against the CPU's f32 robot, which forms them in f64.
+    // (shaders/robot/diffs_wide.wgsl: compensated Horner, double-f32 sums) against the CPU's f32
+    // robot, which forms them in f64.
     // Same algorithm, same precision: statuses identical (up to borderline residuals), J and
     // event times as the laminar f32 test allows; the step counts close too. A case still
     // drifting at the cycle cap (no_steady_state: narrow valves, f64 drifts alike, its state
@@ -195,7 +224,8 @@ fn rodas4_f32_kernel_on_the_pure_law_matches_the_cpu_on_random_extreme_cases() {
         }
         // The sample's narrow valves leave about half its cases drifting in f64 as well.
         assert!(cs.len() * 3 >= n, "only {} of {n} cases settle", cs.len());
-        let (wj, wt) = compare(&format!("pure law f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 10.0, 64.0 * f32::EPSILON as f64 / 2.0);
+        let f64_run = |c: &Case| run_case(&c.robot, &c.events, &c.solver, Precision::F64);
+        let (wj, wt) = compare(&format!("pure law f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 10.0, 64.0 * f32::EPSILON as f64 / 2.0, Some(&f64_run));
         let (g, c): (u64, u64) = gpu.iter().zip(&cpu).map(|(g, c)| (g.stats.steps, c.stats.steps)).fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         let ratio = g as f64 / c as f64;
         eprintln!("pure law f32 {kind:?}: {n} cases ({drifting} drifting at the cap), worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s, steps gpu/cpu {ratio:.3}");
@@ -214,12 +244,12 @@ fn dopri5_kernel_matches_the_cpu_on_random_extreme_cases() {
         if ctx.f64 {
             let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, true).unwrap();
             let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F64)).collect();
-            let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0);
+            let (wj, wt) = compare(&format!("dopri5 f64 {kind:?}"), &cs, &gpu, &cpu, 1e-9, 0.0, 1e-8, 1.0, 0.0, None);
             eprintln!("dopri5 f64 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
         }
         let gpu = softsweep::models::robot::gpu::run_dopri5(&ctx, &cs, false).unwrap();
         let cpu: Vec<Outcome> = cs.iter().map(|c| run_case(&c.robot, &c.events, &c.solver, Precision::F32)).collect();
-        let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0);
+        let (wj, wt) = compare(&format!("dopri5 f32 vs cpu f32 {kind:?}"), &cs, &gpu, &cpu, 1e-6, 1e-3, 1e-4, 1.0, 64.0 * f32::EPSILON as f64 / 2.0, None);
         eprintln!("dopri5 f32 {kind:?}: {n} cases, worst |dJ| {wj:.2e}, worst |dt| {wt:.2e} s");
     }
 }
