@@ -118,7 +118,9 @@ fn max_concurrent(ev: &[(String, usize, u32, u32, f64)]) -> usize {
 #[test]
 fn known_function_statuses_concurrency_and_work_directories() {
     let plan = serde_json::json!({ "delay": [0.05, 0.2], "fail": [2], "hang": [5], "garbage": [7], "missing": [8], "nonfinite": [9] });
-    let s = setup(&scene("timeout = \"1s\"\njobs = 3", ""), plan);
+    // A healthy case takes 0.05-0.2 s, the hang forever: a 3 s timeout tells them apart even
+    // when a loaded 2-core machine delays a driver's start by a second (seen with 1 s).
+    let s = setup(&scene("timeout = \"3s\"\njobs = 3", ""), plan);
     let out = s.run("out", &[]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rs = rows(&s.dir.join("out/results.csv"));
@@ -339,7 +341,13 @@ fn sigint_stops_the_cases_and_resume_finishes() {
     let grid = "[sweep]\n[[sweep.axes]]\nkey = \"x\"\nvalues = [1.0, 2.0, 3.0]\n[[sweep.axes]]\nkey = \"y\"\nvalues = [1.0]\n";
     let s = setup(&scene("jobs = 2", grid), serde_json::json!({ "delay": [1.5, 1.5] }));
     let child = s.cmd(&["run", s.scene.to_str().unwrap(), "--out", "o", "-q"]).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    // Interrupt once both drivers have started (each runs 1.5 s); on a loaded machine a fixed
+    // 0.5 s wait sometimes came before either had.
+    let t = std::time::Instant::now();
+    while s.events().iter().filter(|e| e.0 == "start").count() < 2 && t.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(100));
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let t = std::time::Instant::now();
