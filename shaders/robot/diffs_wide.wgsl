@@ -4,14 +4,15 @@
 // (layout PC, written by src/models/robot/gpu.rs from Robot::expansion): the level u_ref the
 // pressures are measured from, each accumulator's equilibrium x0_i on that level (rounded to
 // f32) and the coefficients of P_i(x) - u_ref in powers of (x - x0_i), as an f32 pair (dh, dl)
-// of the f64 value. The differences are formed in double-f32 (a value is an unevaluated sum
-// hi + lo of two f32) and rounded once, so that near equilibrium, and between two accumulators
-// at nearly equal pressures, they keep their relative precision where the plain f32 form
-// leaves only rounding noise, which the sqrt law amplifies to sqrt(u) ~ 2.4e-4 of the flow
-// (docs/PERFORMANCE.md, issue 18).
+// of the f64 value. Each P_i - u_ref comes from the compensated Horner scheme (the f32 Horner
+// value and the Horner sum of its rounding errors, src/gpu/ds.rs::comp_horner, the same
+// operations in the same order) and the differences from a double-f32 sum, rounded once, so
+// that near equilibrium, and between two accumulators at nearly equal pressures, they keep
+// their relative precision where the plain f32 form leaves only rounding noise, which the sqrt
+// law amplifies to sqrt(u) ~ 2.4e-4 of the flow (docs/PERFORMANCE.md, issue 18).
 //
-// The double-f32 arithmetic is shaders/ds.wgsl's. A piece without an expansion (no level found)
-// uses the plain f32 differences, as the CPU does.
+// The error-free transformations are shaders/ds.wgsl's. A piece without an expansion (no level
+// found) uses the plain f32 differences, as the CPU does.
 
 var<private> pbase: u32;
 var<private> pexp: bool;
@@ -53,11 +54,19 @@ fn diffs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var up = two_sum(u, -uref);
     for (var i = 0u; i < N_SEG; i = i + 1u) {
         let e = two_sum(y[i], -prm(pbase + PC_X0 + i));
-        var acc = vec2<f32>(0.0, 0.0);
-        for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
+        // s: the f32 Horner value; r: the Horner sum of its rounding errors.
+        let top = i * NC + NC - 1u;
+        var s = prm(pbase + PC_DH + top);
+        var r = prm(pbase + PC_DL + top);
+        for (var n = i32(NC) - 2; n >= 0; n = n - 1) {
             let k = i * NC + u32(n);
-            acc = ds_mul(ds_add(acc, vec2<f32>(prm(pbase + PC_DH + k), prm(pbase + PC_DL + k))), e);
+            let p = two_prod(s, e.x);
+            let q = two_sum(p.x, prm(pbase + PC_DH + k));
+            r = r * e.x + (((p.y + q.y) * DS_ONE + prm(pbase + PC_DL + k)) * DS_ONE + s * e.y) * DS_ONE;
+            s = q.x;
         }
+        let p = two_prod(s, e.x);
+        let acc = fast_two_sum(p.x, p.y + (r * e.x + s * e.y) * DS_ONE);
         d[i] = ds_add(up, -acc).x;
         up = acc;
     }

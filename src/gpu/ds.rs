@@ -60,6 +60,66 @@ pub fn pair(x: f64) -> (f32, f32) {
     (hi, (x - hi as f64) as f32)
 }
 
+// The f32 kernel's compensated Horner scheme on the CPU, operation for operation as
+// shaders/robot/diffs_wide.wgsl writes it (Rust neither reassociates nor contracts f32
+// operations): the model its accuracy is tested on (below). An error-free transformation has
+// one exact result, so the product's error is taken from f64 (a product of two f32 is exact
+// there) instead of Dekker's splitting. The CPU's own f32 robot keeps forming the differences
+// in f64 (models::robot::Robot::diffs): with this scheme in its place the default sweep in f32
+// took 2.4-3.0 s against 1.75-1.94 s (docs/PERFORMANCE.md, 2026-12-17).
+
+/// a + b = s + e exactly (Knuth's TwoSum).
+#[inline(always)]
+pub fn two_sum(a: f32, b: f32) -> (f32, f32) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
+}
+
+/// s + e for |a| >= |b| (Dekker's FastTwoSum).
+#[inline(always)]
+pub fn fast_two_sum(a: f32, b: f32) -> (f32, f32) {
+    let s = a + b;
+    (s, b - (s - a))
+}
+
+/// a b = p + e exactly (barring underflow).
+#[inline(always)]
+pub fn two_prod(a: f32, b: f32) -> (f32, f32) {
+    let p = a * b;
+    (p, (a as f64 * b as f64 - p as f64) as f32)
+}
+
+/// The sum of two pairs (ds.wgsl's ds_add).
+#[inline(always)]
+pub fn ds_add(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    let s = two_sum(a.0, b.0);
+    fast_two_sum(s.0, s.1 + (a.1 + b.1))
+}
+
+/// e (c_0 + e (c_1 + ... + e c_{n-1})) by the compensated Horner scheme (Graillat, Langlois
+/// and Louvet 2005) with the coefficients as pairs (hi, lo) and e = e.0 + e.1: the f32 Horner
+/// value s and, alongside, the Horner sum r of its rounding errors (each TwoProd and TwoSum
+/// error, the coefficients' low halves and s e.1), returned as the normalised pair s + r. As
+/// accurate as Horner in twice the precision (measured on lavapipe: error within 3e-14 of
+/// sum |c_k e^k|, against 1.4e-14 for Horner on double-f32 pairs) for fewer operations: one
+/// TwoProd and one TwoSum per coefficient, the error sum in plain f32, where the pair Horner
+/// takes a pair sum and a pair product. shaders/robot/diffs_wide.wgsl evaluates the same
+/// sequence.
+#[inline(always)]
+pub fn comp_horner(hi: &[f32], lo: &[f32], e: (f32, f32)) -> (f32, f32) {
+    let n = hi.len();
+    let (mut s, mut r) = (hi[n - 1], lo[n - 1]);
+    for k in (0..n - 1).rev() {
+        let p = two_prod(s, e.0);
+        let q = two_sum(p.0, hi[k]);
+        r = r * e.0 + (((p.1 + q.1) + lo[k]) + s * e.1);
+        s = q.0;
+    }
+    let p = two_prod(s, e.0);
+    fast_two_sum(p.0, p.1 + (r * e.0 + s * e.1))
+}
+
 /// Inputs of the check: pairs of f64 values rounded to (hi, lo), of either sign, across
 /// 2^-20..2^20 (the scaled pressures and states of the kernels), with near-cancellations.
 pub fn check_inputs() -> Vec<[f32; 4]> {
@@ -92,4 +152,59 @@ pub fn check(ctx: &GpuContext, inputs: &[[f32; 4]]) -> Result<DsCheck, GpuError>
         c.worst_relative = c.worst_relative.max(add).max(mul);
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The error-free transformations are exact over check_inputs (in f64 a sum or product of
+    /// two f32 is exact), and the pair sum is within 2^-44 of the larger operand.
+    #[test]
+    fn cpu_transformations_are_exact() {
+        for [a, b, c, d] in check_inputs() {
+            let (s, e) = two_sum(a, c);
+            assert_eq!(s as f64 + e as f64, a as f64 + c as f64);
+            let (p, e) = two_prod(a, c);
+            assert_eq!(p as f64 + e as f64, a as f64 * c as f64);
+            let (x, y) = (a as f64 + b as f64, c as f64 + d as f64);
+            let (h, l) = ds_add((a, b), (c, d));
+            assert!((h as f64 + l as f64 - (x + y)).abs() <= 2f64.powi(-44) * x.abs().max(y.abs()));
+        }
+    }
+
+    /// The compensated Horner value against the polynomial in f64 (whose own error is ~2^-52 of
+    /// sum |c_k e^k|): within 2^-42 of that sum, on the scales of the robot's expansions
+    /// (|e| from 1e-7 to 1, coefficients over four decades, either sign), and far more accurate
+    /// than plain f32 Horner on near-cancelling sums.
+    #[test]
+    fn compensated_horner_is_as_accurate_as_twice_f32() {
+        let mut rng = crate::rng::SplitMix(7);
+        let mut worst_plain = 0.0f64;
+        for k in 0..20_000 {
+            let n = 1 + k % 5;
+            let e = (rng.next_f64() - 0.5) * 10f64.powf(-7.0 * rng.next_f64());
+            let (eh, el) = pair(e);
+            let (mut hi, mut lo, mut c) = (vec![], vec![], vec![]);
+            for _ in 0..n {
+                let (h, l) = pair((rng.next_f64() - 0.5) * 10f64.powf(4.0 * rng.next_f64() - 2.0));
+                hi.push(h);
+                lo.push(l);
+                c.push(h as f64 + l as f64);
+            }
+            let x = eh as f64 + el as f64;
+            let (mut exact, mut plain, mut scale) = (0.0f64, 0.0f32, 0.0f64);
+            for j in (0..n).rev() {
+                exact = (exact + c[j]) * x;
+                plain = (plain + hi[j]) * eh;
+                scale += (c[j] * x.powi(j as i32 + 1)).abs();
+            }
+            let (s, r) = comp_horner(&hi, &lo, (eh, el));
+            assert!(r.abs() <= s.abs() * f32::EPSILON || s == 0.0, "pair not normalised: {s} {r}");
+            let err = (s as f64 + r as f64 - exact).abs() / scale;
+            assert!(err <= 2f64.powi(-42), "n {n} e {e:e}: error {err:e} of the terms' sum");
+            worst_plain = worst_plain.max((plain as f64 - exact).abs() / scale);
+        }
+        assert!(worst_plain > 2f64.powi(-26), "plain f32 Horner {worst_plain:e}: the check would not tell the two apart");
+    }
 }
