@@ -68,8 +68,8 @@ fn count() -> usize {
 /// different cycles. In f32 the steady-state tolerance (64 u = 3.8e-6) is the size of the
 /// integrator's own error per cycle (rtol 2e-6), so whether one cycle's change falls below it
 /// depends on where each run's step sequence puts that error, which rounding decides (on 500
-/// pure-law cases three stop one cycle apart: 2 | 3, 18 | 19, 21 | 22 cycles, the
-/// stopping side's residual 1.9e-7 to 1.4e-6). Their events then differ by how far one more
+/// pure-law cases three stop one cycle apart: 2 | 3, 19 | 18, 21 | 22 cycles, GPU | CPU, with
+/// last residuals from 0 to 3.7e-6). Their events then differ by how far one more
 /// cycle moves them, not by the arithmetic this test checks. Statuses must still agree.
 #[allow(clippy::too_many_arguments)]
 fn compare(name: &str, cs: &[Case], gpu: &[Outcome], cpu: &[Outcome], tj: f64, rj: f64, tt: f64, slack: f64, steady_floor: f64, reference: Option<&dyn Fn(&Case) -> Outcome>) -> (f64, f64) {
