@@ -109,6 +109,11 @@ impl Backend {
     pub fn kernel_seconds(&self) -> Option<f64> {
         self.gpu.as_ref().and_then(|g| g.kernel_seconds())
     }
+
+    /// Wall time spent building GPU pipelines so far; None on the CPU.
+    pub fn pipeline_seconds(&self) -> Option<f64> {
+        self.gpu.as_ref().map(|g| g.pipeline_seconds())
+    }
 }
 
 /// The CPU's model name (from /proc/cpuinfo where present).

@@ -376,6 +376,7 @@ fn item12_errors_name_what_actually_failed() {
         threads: 1,
         on_failure: softsweep::scene::FailurePolicy::Record,
         gpu_kernel_s: None,
+        gpu_pipeline_s: None,
         t0: std::time::Instant::now(),
         merging: false,
         format: softsweep::scene::TableFormat::Csv,

@@ -67,6 +67,43 @@ impl OdeSystem<f64, 1> for RootOfTime {
     }
 }
 
+/// y' = -sqrt(t) y: f depends on t and y, so df/ds of the warped system has both terms.
+struct Decay;
+impl OdeSystem<f64, 1> for Decay {
+    fn rhs(&self, t: f64, y: &[f64; 1]) -> [f64; 1] {
+        [-t.sqrt() * y[0]]
+    }
+    fn jacobian(&self, t: f64, _y: &[f64; 1]) -> Tridiag<f64, 1> {
+        let mut j = Tridiag::zero();
+        j.diag[0] = -t.sqrt();
+        j
+    }
+    fn dfdt(&self, t: f64, y: &[f64; 1]) -> [f64; 1] {
+        [if t > 0.0 { -0.5 / t.sqrt() * y[0] } else { 0.0 }]
+    }
+}
+
+#[test]
+fn the_warped_system_takes_df_ds_from_the_same_point_as_f_and_j() {
+    // Rosenbrock steps ask for f, J and df/ds at once (OdeSystem::rhs_jac_dfdt); the warped
+    // system forms df/ds = 2 f + (2 s)^2 df/dt from the f of the inner rhs_jac instead of
+    // evaluating f again. It must give what the separate calls give, and what d/ds of
+    // 2 s f(s^2, y) is by a central difference.
+    use softsweep::ode::warp::Warped;
+    let w = Warped { sys: &Decay };
+    for s in [0.0, 1e-3, 0.02, 0.3] {
+        let y = [0.7];
+        let (f, j, fs) = w.rhs_jac_dfdt(s, &y);
+        let (f2, j2) = w.rhs_jac(s, &y);
+        assert_eq!((f, j.diag, fs), (f2, j2.diag, w.dfdt(s, &y)), "s = {s}");
+        if s > 0.0 {
+            let h = 1e-6 * s;
+            let fd = (w.rhs(s + h, &y)[0] - w.rhs(s - h, &y)[0]) / (2.0 * h);
+            assert!((fs[0] - fd).abs() <= 1e-8 * fd.abs().max(1.0), "s = {s}: df/ds {} against {fd}", fs[0]);
+        }
+    }
+}
+
 struct Count(usize, Vec<(f64, f64)>);
 impl Observer<f64, 1> for Count {
     fn step(&mut self, d: &Dense<f64, 1>) {

@@ -47,6 +47,17 @@ fn prm(k: u32) -> REAL {
     return cases[base + k];
 }
 
+// The case's model block (a_i, b_i, the coefficients, p_t), copied from its record into
+// private memory when the invocation starts: the right-hand side reads these values at every
+// evaluation, and a storage-buffer load per value costs more than the arithmetic on lavapipe,
+// which loads each SIMD lane's value separately (docs/PERFORMANCE.md, twelfth session: copying
+// this block and the piece's expansion, diffs_wide.wgsl, took the f32 kernel from 9.0 to 5.2 s).
+var<private> model: array<REAL, IN_MODEL_LEN>;
+
+fn mdl(k: u32) -> REAL {
+    return model[k];
+}
+
 fn is_finite(x: REAL) -> bool {
     return abs(x) <= REAL(MAX_REAL);
 }
@@ -72,9 +83,9 @@ fn rhs_t(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     }
     var f: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
-        var v = prm(IN_A + i) * q[i];
+        var v = mdl(IN_A + i) * q[i];
         if (i + 1u < N) {
-            v = v - prm(IN_B + i) * q[i + 1u];
+            v = v - mdl(IN_B + i) * q[i + 1u];
         }
         f[i] = v;
     }
@@ -83,7 +94,7 @@ fn rhs_t(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
 
 // phi and dphi/dd (model::robot::Robot::phi_dphi / dphi).
 fn phi_dphi(d: REAL) -> vec2<REAL> {
-    let pt = prm(IN_PT);
+    let pt = mdl(IN_PT);
     let ad = abs(d);
     if (LAW == 0u) {
         let r = sqrt(ad);
@@ -106,7 +117,7 @@ fn phi_dphi(d: REAL) -> vec2<REAL> {
             let r = sqrt(ad);
             return vec2<REAL>(select(r, -r, d < REAL(0.0)), REAL(0.5) / r);
         }
-        return vec2<REAL>(d * prm(IN_PT_ISQRT), prm(IN_PT_ISQRT));
+        return vec2<REAL>(d * mdl(IN_PT_ISQRT), mdl(IN_PT_ISQRT));
     }
     let s = d * d + pt * pt;
     let r = sqrt(sqrt(s));
@@ -118,6 +129,8 @@ struct FJ {
     sub: array<REAL, N_SEG>,
     diag: array<REAL, N_SEG>,
     sup: array<REAL, N_SEG>,
+    // f in t before the warp's factor 2 s (rhs_jac; dfdt takes it on a warped piece).
+    ft: array<REAL, N_SEG>,
 };
 
 // f and its tridiagonal Jacobian at one point (model::robot::Robot::rhs_jac).
@@ -142,18 +155,18 @@ fn rhs_jac_t(t: REAL, y: array<REAL, N_SEG>) -> FJ {
         var out = REAL(0.0);
         var gout = REAL(0.0);
         if (i + 1u < N) {
-            out = prm(IN_B + i) * q[i + 1u];
+            out = mdl(IN_B + i) * q[i + 1u];
             gout = g[i + 1u];
         }
-        r.f[i] = prm(IN_A + i) * q[i] - out;
-        r.diag[i] = -(prm(IN_A + i) * g[i] + prm(IN_B + i) * gout) * dp[i];
+        r.f[i] = mdl(IN_A + i) * q[i] - out;
+        r.diag[i] = -(mdl(IN_A + i) * g[i] + mdl(IN_B + i) * gout) * dp[i];
         r.sub[i] = REAL(0.0);
         r.sup[i] = REAL(0.0);
         if (i > 0u) {
-            r.sub[i] = prm(IN_A + i) * g[i] * dp[i - 1u];
+            r.sub[i] = mdl(IN_A + i) * g[i] * dp[i - 1u];
         }
         if (i + 1u < N) {
-            r.sup[i] = prm(IN_B + i) * gout * dp[i + 1u];
+            r.sup[i] = mdl(IN_B + i) * gout * dp[i + 1u];
         }
     }
     return r;
@@ -166,7 +179,7 @@ fn dfdt_t(t: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
         f[i] = REAL(0.0);
     }
     if (slope != REAL(0.0)) {
-        f[0] = prm(IN_A) * phi_dphi(diffs(u_at(t), y)[0]).y * slope;
+        f[0] = mdl(IN_A) * phi_dphi(diffs(u_at(t), y)[0]).y * slope;
     }
     return f;
 }
@@ -191,6 +204,7 @@ fn rhs(s: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
 
 fn rhs_jac(s: REAL, y: array<REAL, N_SEG>) -> FJ {
     var r = rhs_jac_t(time_of(s), y);
+    r.ft = r.f;
     let g = select(REAL(1.0), REAL(2.0) * s, warped);
     for (var i = 0u; i < N; i = i + 1u) {
         r.f[i] = r.f[i] * g;
@@ -201,13 +215,15 @@ fn rhs_jac(s: REAL, y: array<REAL, N_SEG>) -> FJ {
     return r;
 }
 
-fn dfdt(s: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
+// d/ds at (s, y), where rhs_jac gave `fj` (ode::OdeSystem::rhs_jac_dfdt: on a warped piece the
+// f in t is rhs_jac's, not evaluated again).
+fn dfdt(s: REAL, y: array<REAL, N_SEG>, fj: FJ) -> array<REAL, N_SEG> {
     if (!warped) {
         return dfdt_t(s, y);
     }
     let t = s * s;
     let g = REAL(2.0) * s;
-    let f = rhs_t(t, y);
+    let f = fj.ft;
     let ft = dfdt_t(t, y);
     var o: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
@@ -353,6 +369,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     base = kc * IN_STRIDE;
+    for (var k = 0u; k < IN_MODEL_LEN; k = k + 1u) {
+        model[k] = prm(k);
+    }
     let sb = kc * ST_STRIDE;
     if (st[sb + ST_STATUS] >= REAL(0.0)) {
         return;
@@ -415,18 +434,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var inflate = prm(pc + PC_WINDOW) == REAL(0.0);
     var fj: FJ;
     var ft: array<REAL, N_SEG>;
-    if (METHOD == 0u && t >= REAL(0.0)) {
-        // Resume mid-piece: f, J and df/dt at (t, y) as the CPU holds them.
-        fj = rhs_jac(t, y);
-        ft = dfdt(t, y);
-        f0 = fj.f;
-    }
+    // Resuming mid-piece: f, J and df/dt at (t, y) as the CPU holds them, formed at the top of
+    // the loop where a new piece forms them too (one copy of rhs_jac in the kernel).
+    var need_jac = METHOD == 0u && t >= REAL(0.0);
     var budget = STEP_BUDGET;
     loop {
         if (budget == 0u) {
             break;
         }
         budget = budget - 1u;
+        var starting = false;
         if (t < REAL(0.0)) {
             // Start the piece.
             pc = IN_PIECES + PC_STRIDE * piece;
@@ -437,13 +454,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             set_piece(pc);
             inflate = prm(pc + PC_WINDOW) == REAL(0.0);
             t = REAL(0.0);
-            if (METHOD == 0u) {
-                fj = rhs_jac(REAL(0.0), y);
-                ft = dfdt(REAL(0.0), y);
-                f0 = fj.f;
-            } else {
+            starting = true;
+            need_jac = METHOD == 0u;
+            if (METHOD != 0u) {
                 f0 = rhs(REAL(0.0), y);
             }
+        }
+        if (need_jac) {
+            fj = rhs_jac(t, y);
+            ft = dfdt(t, y, fj);
+            f0 = fj.f;
+            need_jac = false;
+        }
+        if (starting) {
             if (!finite_vec(f0)) {
                 status = REAL(5.0);
                 break;
@@ -583,7 +606,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if (METHOD == 0u) {
                     fj = fj1;
                     if (t < len) {
-                        ft = dfdt(t, y);
+                        ft = dfdt(t, y, fj);
                     }
                 }
             } else {

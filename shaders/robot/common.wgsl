@@ -1,6 +1,7 @@
 // Shared model functions of the robot kernels (seed 000 eq. 3 and 7), appended to each robot
 // kernel by src/models/robot/gpu.rs. The prelude declares REAL, N_SEG, NC (polynomial order)
-// and the per-case input layout IN_*; the kernel defines prm(k) (its k-th input value) and N.
+// and the per-case input layout IN_*; the kernel defines prm(k) (its k-th input value), mdl(k)
+// (the k-th value of the record's model block, IN_A to IN_MODEL_LEN) and N.
 // LAW (0 sqrt, 1 piecewise laminar, 2 smooth) is a pipeline override. Only + - * / sqrt are
 // used (f64 transcendentals are unreliable on some drivers).
 
@@ -8,13 +9,13 @@ override LAW: u32;
 
 // Orifice law phi(dP) (scaled pressures): sqrt law, piecewise laminar or smooth.
 fn phi(d: REAL) -> REAL {
-    let pt = prm(IN_PT);
+    let pt = mdl(IN_PT);
     let ad = abs(d);
     if (LAW == 2u) {
         return d / sqrt(sqrt(d * d + pt * pt));
     }
     if (LAW == 1u && ad < pt) {
-        return d * prm(IN_PT_ISQRT);
+        return d * mdl(IN_PT_ISQRT);
     }
     let r = sqrt(ad);
     return select(r, -r, d < REAL(0.0));
@@ -24,7 +25,7 @@ fn phi(d: REAL) -> REAL {
 fn pressure(i: u32, x: REAL) -> REAL {
     var acc = REAL(0.0);
     for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
-        acc = (acc + prm(IN_C + i * NC + u32(n))) * x;
+        acc = (acc + mdl(IN_C + i * NC + u32(n))) * x;
     }
     return acc;
 }

@@ -42,7 +42,7 @@ fn p_dp(i: u32, x: REAL) -> vec2<REAL> {
     var dq = REAL(0.0);
     for (var n = i32(NC) - 1; n >= 0; n = n - 1) {
         dq = dq * x + q;
-        q = q * x + prm(IN_C + i * NC + u32(n));
+        q = q * x + mdl(IN_C + i * NC + u32(n));
     }
     return vec2<REAL>(x * q, q + x * dq);
 }

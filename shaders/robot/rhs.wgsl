@@ -14,6 +14,11 @@ fn prm(k: u32) -> REAL {
     return params[k];
 }
 
+// The model block: one record shared by every invocation here.
+fn mdl(k: u32) -> REAL {
+    return params[k];
+}
+
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

@@ -32,6 +32,14 @@ fn prm(k: u32) -> REAL {
     return cases[base + k];
 }
 
+// The case's model block, copied into private memory when the invocation starts (as in
+// adaptive.wgsl: the right-hand side reads it at every evaluation).
+var<private> model: array<REAL, IN_MODEL_LEN>;
+
+fn mdl(k: u32) -> REAL {
+    return model[k];
+}
+
 
 fn rhs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     var q: array<REAL, N_SEG>;
@@ -41,9 +49,9 @@ fn rhs(u: REAL, y: array<REAL, N_SEG>) -> array<REAL, N_SEG> {
     }
     var f: array<REAL, N_SEG>;
     for (var i = 0u; i < N; i = i + 1u) {
-        var v = prm(IN_A + i) * q[i];
+        var v = mdl(IN_A + i) * q[i];
         if (i + 1u < N) {
-            v = v - prm(IN_B + i) * q[i + 1u];
+            v = v - mdl(IN_B + i) * q[i + 1u];
         }
         f[i] = v;
     }
@@ -69,6 +77,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     base = k * IN_STRIDE;
+    for (var j = 0u; j < IN_MODEL_LEN; j = j + 1u) {
+        model[j] = prm(j);
+    }
     let sb = k * ST_STRIDE;
     if (st[sb + ST_STATUS] >= REAL(0.0)) {
         return;

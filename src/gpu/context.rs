@@ -49,6 +49,8 @@ pub struct GpuContext {
     timestamps: bool,
     /// GPU time of the timed passes so far, in ns.
     kernel_ns: Mutex<f64>,
+    /// Wall time spent building pipelines so far (shader module and pipeline creation), in s.
+    pipeline_s: Mutex<f64>,
     device: wgpu::Device,
     queue: wgpu::Queue,
     /// The first uncaptured error or device loss the driver reported (wgpu's default is to
@@ -98,7 +100,7 @@ impl GpuContext {
             let f = fault.clone();
             device.set_device_lost_callback(move |reason, msg| record(&f, format!("GPU device lost ({reason:?}): {msg}")));
         }
-        Ok(GpuContext { timestamps, kernel_ns: Mutex::new(0.0), device, queue, fault, cache: Mutex::new(HashMap::new()), compiled: Mutex::new(0), ds: OnceLock::new(), adapter: name, f64 })
+        Ok(GpuContext { timestamps, kernel_ns: Mutex::new(0.0), pipeline_s: Mutex::new(0.0), device, queue, fault, cache: Mutex::new(HashMap::new()), compiled: Mutex::new(0), ds: OnceLock::new(), adapter: name, f64 })
     }
 
     /// The recorded fault, if any, as an error.
@@ -143,6 +145,7 @@ impl GpuContext {
         }
         let dev = &self.device;
         let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+        let t0 = std::time::Instant::now();
         let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(k.label), source: wgpu::ShaderSource::Wgsl(k.source.as_str().into()) });
         let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(k.label),
@@ -152,6 +155,9 @@ impl GpuContext {
             compilation_options: wgpu::PipelineCompilationOptions { constants: &k.constants, ..Default::default() },
             cache: None,
         });
+        if let Ok(mut s) = self.pipeline_s.lock() {
+            *s += t0.elapsed().as_secs_f64();
+        }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Validation(format!("{}: {e}", k.label)));
         }
@@ -242,6 +248,13 @@ impl GpuContext {
     /// adapter has no TIMESTAMP_QUERY.
     pub fn kernel_seconds(&self) -> Option<f64> {
         self.timestamps.then(|| self.kernel_ns.lock().map(|k| *k * 1e-9).unwrap_or(0.0))
+    }
+
+    /// Wall time the driver took to build the pipelines compiled so far, in s (shader module
+    /// and pipeline creation: on lavapipe Mesa's shader passes; its LLVM code generation, where
+    /// Mesa's disk cache misses, runs at the first dispatch and counts in [`Self::kernel_seconds`]).
+    pub fn pipeline_seconds(&self) -> f64 {
+        self.pipeline_s.lock().map(|s| *s).unwrap_or(0.0)
     }
 
     /// One pass of kernel `k` over `items` invocations (workgroups of 64): `inputs` are bound

@@ -3,7 +3,8 @@
 //! (`softsweep devices`), kernel specialisation ([`Prelude`]: the Real alias, sizes, float
 //! constants and generated code a kernel cannot take as WGSL `override`s; [`Kernel`]: the
 //! source with its override constants), buffer layouts declared once in Rust and emitted
-//! into the prelude ([`Layout`]), a pipeline cache (one compilation per specialisation), and
+//! into the prelude ([`Layout`]), loops with fixed trip counts written out before the driver
+//! sees them ([`unroll`]), a pipeline cache (one compilation per specialisation), and
 //! two dispatch paths: one pass over a batch ([`GpuContext::run`]) and time-sliced passes
 //! over a per-case state ([`GpuContext::run_sliced`]).
 
@@ -11,6 +12,7 @@ mod context;
 pub mod ds;
 mod layout;
 mod pipeline;
+pub mod unroll;
 
 pub use context::GpuContext;
 pub use layout::Layout;

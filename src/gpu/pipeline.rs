@@ -84,6 +84,12 @@ impl Kernel {
         }
         Kernel { label, source, constants: vec![] }
     }
+    /// The kernel with its loops of fixed trip count written out ([`super::unroll`]: lavapipe
+    /// builds the robot's RODAS4 kernel about 4x faster so).
+    pub fn unrolled(mut self) -> Kernel {
+        self.source = super::unroll::unroll_loops(&self.source);
+        self
+    }
     /// Set an `override` constant (an integer switch of the kernel).
     pub fn constant(mut self, name: &'static str, v: u32) -> Kernel {
         self.constants.push((name, v as f64));

@@ -27,6 +27,14 @@ pub trait OdeSystem<T: Real, const N: usize> {
     fn rhs_jac(&self, t: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>) {
         (self.rhs(t, y), self.jacobian(t, y))
     }
+    /// f, df/dy and df/dt at the same point: what a Rosenbrock method needs at the start of
+    /// each step (a system may share work between them: [`warp::Warped`] takes its 2 f(t, y)
+    /// term of df/ds from `rhs_jac` instead of evaluating f again).
+    #[inline]
+    fn rhs_jac_dfdt(&self, t: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>, [T; N]) {
+        let (f, j) = self.rhs_jac(t, y);
+        (f, j, self.dfdt(t, y))
+    }
 }
 
 /// Integration method and its accuracy setting.

@@ -30,8 +30,7 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
     }
     let mut y = y0;
     // f and J at the same point share their pressure evaluations (rhs_jac).
-    let (mut f0, mut jac) = sys.rhs_jac(t0, &y);
-    let mut ft = sys.dfdt(t0, &y);
+    let (mut f0, mut jac, mut ft) = sys.rhs_jac_dfdt(t0, &y);
     stats.rhs_evals += 1;
     stats.jac_evals += 1;
     if !all_finite(&f0) {
@@ -74,7 +73,7 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
         let (accept, hnew) = ctrl.decide(h, err);
         if accept {
             let t_end = if last { t1 } else { t + h };
-            let (f1, j1) = sys.rhs_jac(t_end, &y1);
+            let (f1, j1, ft1) = sys.rhs_jac_dfdt(t_end, &y1);
             stats.rhs_evals += 1;
             if !all_finite(&f1) {
                 return Err(Failure::NonFinite);
@@ -87,7 +86,7 @@ pub fn adaptive<T: Real, const N: usize, S: OdeSystem<T, N>, O: Observer<T, N>>(
             h = hnew;
             if t < t1 {
                 jac = j1;
-                ft = sys.dfdt(t, &y);
+                ft = ft1;
                 stats.jac_evals += 1;
             }
         } else {

@@ -66,16 +66,36 @@ impl<T: Real, const N: usize, S: OdeSystem<T, N>> OdeSystem<T, N> for Warped<'_,
     }
     /// d/ds of 2 s f(s^2, y) at fixed y: 2 f + (2 s)^2 df/dt.
     fn dfdt(&self, s: T, y: &[T; N]) -> [T; N] {
-        let (t, g) = warp_map(s);
-        let gp = T::c(2.0);
-        let f = self.sys.rhs(t, y);
-        let ft = self.sys.dfdt(t, y);
-        let mut o = [T::zero(); N];
-        for i in 0..N {
-            o[i] = gp * f[i] + g * g * ft[i];
-        }
-        o
+        let (t, _) = warp_map(s);
+        dfds(s, &self.sys.rhs(t, y), &self.sys.dfdt(t, y))
     }
+    /// As [`Warped::rhs_jac`] and [`Warped::dfdt`], with the f of df/ds taken from the
+    /// inner system's `rhs_jac` (one evaluation of f fewer per step; the WGSL kernel does the
+    /// same).
+    #[inline(always)]
+    fn rhs_jac_dfdt(&self, s: T, y: &[T; N]) -> ([T; N], Tridiag<T, N>, [T; N]) {
+        let (t, g) = warp_map(s);
+        // f and df/dt of the system in t; then the warped system's f = 2 s f_t and J = 2 s J_t.
+        let (f_t, mut j, dfdt_t) = self.sys.rhs_jac_dfdt(t, y);
+        let o = dfds(s, &f_t, &dfdt_t);
+        let mut f = f_t;
+        for v in f.iter_mut().chain(j.sub.iter_mut()).chain(j.diag.iter_mut()).chain(j.sup.iter_mut()) {
+            *v *= g;
+        }
+        (f, j, o)
+    }
+}
+
+/// d/ds of 2 s f(s^2, y) from f and df/dt at t = s^2: 2 f + (2 s)^2 df/dt.
+#[inline(always)]
+fn dfds<T: Real, const N: usize>(s: T, f: &[T; N], ft: &[T; N]) -> [T; N] {
+    let (_, g) = warp_map(s);
+    let gp = T::c(2.0);
+    let mut o = [T::zero(); N];
+    for i in 0..N {
+        o[i] = gp * f[i] + g * g * ft[i];
+    }
+    o
 }
 
 /// Forwards each step to `obs` with its dense output marked as warped.

@@ -41,6 +41,8 @@ pub struct Finish {
     pub on_failure: FailurePolicy,
     /// GPU time of the dispatches.
     pub gpu_kernel_s: Option<f64>,
+    /// Wall time spent building the GPU pipelines (shader compilation).
+    pub gpu_pipeline_s: Option<f64>,
     /// When the command started.
     pub t0: std::time::Instant,
     /// Whether this is `softsweep merge` (else a run finishing its own chunks): the wording
@@ -378,6 +380,7 @@ fn publish<M: Model>(
         "accuracy": sw.options.accuracy.map(|a| serde_json::Value::from(a.as_str())).unwrap_or(serde_json::Value::Null),
         "on_failure": fin.on_failure.as_str(),
         "gpu_kernel_s": fin.gpu_kernel_s,
+        "gpu_pipeline_s": fin.gpu_pipeline_s,
     });
     if let Some(d) = &sw.space.design {
         let mut info = d.info.clone();

@@ -72,7 +72,8 @@ impl BatchKey {
 }
 
 /// The model parameters at the head of every kernel's input record: a_i, b_i, the scaled
-/// coefficients (row i), p_t and 1/sqrt(p_t) (Robot::gpu_params).
+/// coefficients (row i), p_t and 1/sqrt(p_t) (Robot::gpu_params). The case kernels copy this
+/// block into private memory (`IN_MODEL_LEN` values) and read it there.
 fn model_fields(n: usize, order: usize) -> Layout {
     Layout::new("IN").field("a", n).field("b", n).field("c", n * order).field("pt", 1).field("pt_isqrt", 1)
 }
@@ -82,7 +83,8 @@ fn model_fields(n: usize, order: usize) -> Layout {
 /// t = s^2, crate::ode::warp); with `wide` also the piece's expansion (Robot::expansion): whether
 /// it has one (1) or uses the plain differences (0), the level u_ref, the expansion points x0
 /// and the coefficients in two f32 halves, dh (the f32 rounding, as the CPU's f32 robot holds
-/// them) and dl (the rest of the f64 value).
+/// them) and dl (the rest of the f64 value). The expansion is the layout's tail: diffs_wide.wgsl
+/// copies PC_UREF to PC_STRIDE into private memory when a piece starts.
 pub fn piece_layout(k: &BatchKey) -> Layout {
     let l = Layout::new("PC").field("len", 1).field("u0", 1).field("slope", 1).field("window", 1);
     let l = if k.warp { l.field("warped", 1) } else { l };
@@ -242,7 +244,13 @@ pub fn explicit_step(tab: &ExplicitTableau, f64_: bool) -> String {
 /// METHOD 0 and 1), specialised.
 pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     let u = unit_roundoff(f64_);
-    let mut p = Prelude::new(f64_).uint("N_SEG", key.n).uint("NC", key.order).uint("NP", key.pieces).real("ROOT_TOL", 4.0 * u).layout(&piece_layout(key));
+    let mut p = Prelude::new(f64_)
+        .uint("N_SEG", key.n)
+        .uint("NC", key.order)
+        .uint("NP", key.pieces)
+        .uint("IN_MODEL_LEN", model_fields(key.n, key.order).stride())
+        .real("ROOT_TOL", 4.0 * u)
+        .layout(&piece_layout(key));
     let (label, file, budget) = if method == MethodKind::Rk4 {
         p = p.layout(&rk4_input(key)).layout(&output_layout(key.n, false)).layout(&rk4_state(key.n));
         let t = RK4;
@@ -273,6 +281,7 @@ pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
     };
     let files: &[&str] = if key.wide { &[file, COMMON_WGSL, DIFFS_WIDE_WGSL, DS_WGSL] } else { &[file, COMMON_WGSL, DIFFS_WGSL] };
     let mut k = Kernel::new(label, &p, files)
+        .unrolled()
         .constant("LAW", key.law as u32)
         .constant("FRONT", key.roles[0] as u32)
         .constant("EXT", key.roles[1] as u32)
@@ -291,8 +300,8 @@ pub fn kernel(key: &BatchKey, method: MethodKind, f64_: bool) -> Kernel {
 
 /// The right-hand side kernel.
 pub fn rhs_kernel(n: usize, order: usize, law: u8, f64_: bool) -> Kernel {
-    let p = Prelude::new(f64_).uint("N_SEG", n).uint("NC", order).layout(&rhs_input(n, order));
-    Kernel::new("robot_rhs", &p, &[RHS_WGSL, COMMON_WGSL]).constant("LAW", law as u32)
+    let p = Prelude::new(f64_).uint("N_SEG", n).uint("NC", order).uint("IN_MODEL_LEN", model_fields(n, order).stride()).layout(&rhs_input(n, order));
+    Kernel::new("robot_rhs", &p, &[RHS_WGSL, COMMON_WGSL]).unrolled().constant("LAW", law as u32)
 }
 
 /// Refuse a wide batch (f32, pure law) on an adapter whose f32 arithmetic breaks the
