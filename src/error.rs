@@ -62,6 +62,16 @@ pub enum Error {
     /// A requested feature or backend is not available.
     #[error("{0}")]
     Unsupported(String),
+    /// A run refuses to go on because of what it found in its folder: a file or folder it did
+    /// not write in the way, a symbolic link leading out of it, another run writing there, or
+    /// a resource of the machine (file descriptors) too small for the run.
+    #[error("{}: {message}", path.display())]
+    Refused {
+        /// The path in question.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// A chunk file of a streamed run is unreadable, incomplete or of another run.
     #[error("{}: {message}", path.display())]
     Chunk {

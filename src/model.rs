@@ -345,6 +345,11 @@ pub trait Model: Sized + Send + Sync + 'static {
     fn retry_as_run(&self) -> bool {
         false
     }
+    /// Whether this scene evaluates in `precision` (Err: why the choice would be silently
+    /// ignored). Default: every model with a CPU reference runs in f32 and f64.
+    fn precision_support(&self, _precision: Precision) -> Result<(), String> {
+        Ok(())
+    }
     /// Whether this scene can run on the GPU (Err: why not).
     fn gpu_support(&self) -> Result<(), String> {
         Err(format!("the {} model has no GPU kernel", Self::NAME))

@@ -479,3 +479,243 @@ fn the_worked_example_equals_the_tube_model_run_directly() {
         assert_eq!(x["twist"], y["twist"]);
     }
 }
+
+// ---- Hostile input and bad luck (issue 34): each test failed on the code before its fix. ----
+
+/// A scene over one parameter `x` (values `xs`) whose driver is the shell line `line`
+/// (placeholders shell-quoted); responses f, g, h.
+fn shell_scene(line: &str, extra: &str, xs: &str) -> String {
+    format!(
+        "model = \"command\"\nname = \"sh\"\n[command]\nshell = true\nrun = {line:?}\n{extra}\n[[command.parameters]]\nname = \"x\"\n[[command.parameters]]\nname = \"y\"\nvalue = 1.0\n[[command.responses]]\nname = \"f\"\n[[command.responses]]\nname = \"g\"\n[[command.responses]]\nname = \"h\"\n[sweep]\n[[sweep.axes]]\nkey = \"x\"\nvalues = {xs}\n"
+    )
+}
+
+/// Whether a process is alive (and not a zombie).
+fn alive(pid: i32) -> bool {
+    // SAFETY: signal 0 only checks that the process exists.
+    let exists = unsafe { libc::kill(pid, 0) == 0 };
+    exists && !std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default().contains(") Z")
+}
+
+#[test]
+fn a_folder_softsweep_did_not_make_is_never_removed() {
+    let s = setup(&scene("jobs = 1", ""), serde_json::json!({}));
+    // The user's own cases/0 with their mesh, where case 0's work directory would be.
+    let mine = s.dir.join("o/cases/0");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(mine.join("model.inp"), "*NODE\n1, 0, 0, 0\n").unwrap();
+    let out = s.run("o", &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cases/0") && err.contains("did not make"), "{err}");
+    assert_eq!(std::fs::read_to_string(mine.join("model.inp")).unwrap(), "*NODE\n1, 0, 0, 0\n", "the user's file is kept");
+    assert!(!s.dir.join("o/results.csv").exists());
+    // A file there is refused as well.
+    std::fs::remove_dir_all(&mine).unwrap();
+    std::fs::write(&mine, "notes").unwrap();
+    let out = s.run("o", &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "notes");
+    // Folders softsweep made (keep = "all") are replaced by the next run: same results.
+    std::fs::remove_file(&mine).unwrap();
+    let s2 = setup(&scene("keep = \"all\"", ""), serde_json::json!({}));
+    assert!(s2.run("o", &[]).status.success());
+    assert!(s2.dir.join("o/cases/0/.softsweep-work.json").is_file());
+    let out = s2.run("o", &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn work_directories_never_leave_the_run_folder_through_a_link() {
+    let s = setup(&scene("jobs = 1", ""), serde_json::json!({}));
+    let outside = s.dir.join("outside");
+    std::fs::create_dir_all(outside.join("3")).unwrap();
+    std::fs::write(outside.join("3/data.txt"), "precious").unwrap();
+    std::fs::create_dir_all(s.dir.join("o")).unwrap();
+    std::os::unix::fs::symlink("../outside", s.dir.join("o/cases")).unwrap();
+    let out = s.run("o", &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("symbolic link"), "{err}");
+    assert_eq!(std::fs::read_to_string(outside.join("3/data.txt")).unwrap(), "precious");
+    assert_eq!(std::fs::read_dir(&outside).unwrap().count(), 1, "no driver ran outside --out");
+    assert!(s.events().is_empty(), "no driver started");
+}
+
+#[test]
+fn binary_files_and_the_driver_are_part_of_the_run_identity() {
+    let s = setup(&scene("files = [\"mesh.bin\"]\njobs = 1", ""), serde_json::json!({}));
+    // Two binary files that are equal after lossy UTF-8 decoding (both invalid bytes -> U+FFFD).
+    std::fs::write(s.dir.join("mesh.bin"), [0u8, 0xff, 1, 2]).unwrap();
+    assert!(s.run("o", &["--keep-chunks"]).status.success());
+    std::fs::write(s.dir.join("mesh.bin"), [0u8, 0xfe, 1, 2]).unwrap();
+    let out = s.run("o", &["--resume"]);
+    assert_eq!(out.status.code(), Some(2), "an edited binary file is another run");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("belongs to another run"), "{}", String::from_utf8_lossy(&out.stderr));
+    // The driver script named by `run` (a copy in the scene's folder, named from it).
+    std::fs::write(s.dir.join("mesh.bin"), [0u8, 0xff, 1, 2]).unwrap();
+    std::fs::copy(fixture("standin.py"), s.dir.join("driver.py")).unwrap();
+    let text = std::fs::read_to_string(&s.scene).unwrap().replace(&fixture("standin.py"), "{scene_dir}/driver.py");
+    std::fs::write(&s.scene, text).unwrap();
+    assert!(s.run("d", &["--keep-chunks"]).status.success());
+    assert!(s.run("d", &["--resume", "--keep-chunks"]).status.success(), "unchanged: resumes");
+    let mut drv = std::fs::read_to_string(s.dir.join("driver.py")).unwrap();
+    drv.push_str("\n# edited\n");
+    std::fs::write(s.dir.join("driver.py"), drv).unwrap();
+    let out = s.run("d", &["--resume"]);
+    assert_eq!(out.status.code(), Some(2), "an edited driver is another run: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn a_moved_scene_folder_resumes_its_run() {
+    let s = setup(&scene("files = [\"mesh.bin\"]\njobs = 1", ""), serde_json::json!({}));
+    std::fs::write(s.dir.join("mesh.bin"), [1u8, 2, 3]).unwrap();
+    let out_dir = s.dir.join("runs/o");
+    assert!(s.run(out_dir.to_str().unwrap(), &["--keep-chunks"]).status.success());
+    let moved = s.dir.join("moved");
+    std::fs::create_dir_all(&moved).unwrap();
+    std::fs::copy(&s.scene, moved.join("scene.toml")).unwrap();
+    std::fs::copy(s.dir.join("mesh.bin"), moved.join("mesh.bin")).unwrap();
+    std::fs::remove_file(&s.log).unwrap();
+    let out = s.cmd(&["run", moved.join("scene.toml").to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "-q", "--resume"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(s.events().is_empty(), "every case was resumed, none ran again");
+}
+
+#[test]
+fn an_orphaned_solver_is_killed_before_its_case_runs_again() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    // First attempt: start a "solver" in a session of its own (setsid: out of the driver's
+    // process group), record its pid, and hang; the solver writes a wrong result after 2 s.
+    // Later attempts: write the right result after 2.5 s.
+    // (`{{` and `}}` are literal braces of a command line.)
+    let line = r#"if [ -e FLAG ]; then sleep 2.5; printf '{{"f": 1, "g": 2, "h": 3}}' > results.json; else touch FLAG; setsid sh -c 'echo $$ > PIDF; sleep 2; printf "{{\"f\": 999, \"g\": 2, \"h\": 3}}" > results.json; sleep 30' & sleep 60; fi"#
+        .replace("FLAG", &t.join("first").display().to_string())
+        .replace("PIDF", &t.join("orphan.pid").display().to_string());
+    let s = setup(&shell_scene(&line, "jobs = 1", "[1.0]"), serde_json::json!({}));
+    let mut child = s.cmd(&["run", s.scene.to_str().unwrap(), "--out", "o", "-q"]).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    while !t.join("orphan.pid").exists() && t0.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    let orphan: i32 = std::fs::read_to_string(t.join("orphan.pid")).unwrap().trim().parse().unwrap();
+    assert!(alive(orphan), "the solver outlived softsweep (the situation under test)");
+    let out = s.run("o", &["--resume"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    assert!(!alive(orphan), "the orphan was killed before the case ran again");
+    let r = rows(&s.dir.join("o/results.csv"));
+    assert_eq!(r[0]["f"], "1", "the case's result is the new attempt's, not the orphan's: {r:?}");
+}
+
+#[test]
+fn a_timeout_kills_what_left_the_process_group() {
+    let tmp = tempfile::tempdir().unwrap();
+    let pidf = tmp.path().join("escaped.pid");
+    let line = format!("setsid sh -c 'echo $$ > {}; sleep 60' & sleep 60", pidf.display());
+    let s = setup(&shell_scene(&line, "timeout = \"1s\"\njobs = 1", "[1.0]"), serde_json::json!({}));
+    let out = s.run("o", &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(rows(&s.dir.join("o/results.csv"))[0]["status"], "timeout");
+    let pid: i32 = std::fs::read_to_string(&pidf).unwrap().trim().parse().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    assert!(!alive(pid), "the setsid escape was killed with its attempt");
+}
+
+#[test]
+fn names_of_the_engine_columns_are_refused() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("[[command.parameters]]\nname = \"status\"\nvalue = 1.0", "command.parameters[2].name", "a column results.csv already has"),
+        ("[[command.parameters]]\nname = \"replicates\"\nvalue = 1.0", "command.parameters[2].name", "a column"),
+        ("[[command.parameters]]\nname = \"x_x\"\nvalue = 1.0", "command.parameters[2].name", "coded value"),
+        ("[[command.responses]]\nname = \"x_x\"", "command.responses[2].name", "coded value"),
+        ("[[command.responses]]\nname = \"i_x\"", "command.responses[2].name", "grid index"),
+        ("[[command.responses]]\nname = \"run_order\"", "command.responses[2].name", "already a column"),
+    ];
+    for (extra, key, msg) in cases {
+        let text = format!("model = \"command\"\n[command]\nrun = [\"true\"]\n[[command.parameters]]\nname = \"x\"\nvalue = 1.0\n[[command.responses]]\nname = \"f\"\n{extra}\n");
+        let s = setup(&text, serde_json::json!({}));
+        let out = s.cmd(&["check", "scene.toml"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra}: {err}");
+        assert!(err.contains(&format!("`{key}`")) && err.contains(msg), "{extra}: {err}");
+    }
+    // Settings that would be silently wrong or ignored.
+    let base = "model = \"command\"\n[command]\nrun = [\"true\"]\n{X}\n[[command.parameters]]\nname = \"x\"\nvalue = 1.0\n[[command.responses]]\nname = \"f\"\n";
+    for (x, key, msg) in [
+        ("parameters_file = \"stdout.txt\"", "command.parameters_file", "softsweep writes"),
+        ("results_file = \".softsweep-work.json\"", "command.results_file", "softsweep writes"),
+        ("run = [\"{scene_dir}/no-such-driver\"]", "command.run[1]", "not found"),
+        ("timeout = \"1e9 h\"", "command.timeout", "at most a year"),
+    ] {
+        let text = base.replace("{X}", x).replace("run = [\"true\"]\nrun", "run");
+        let s = setup(&text, serde_json::json!({}));
+        let out = s.cmd(&["check", "scene.toml"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{x}: {err}");
+        assert!(err.contains(&format!("`{key}`")) && err.contains(msg), "{x}: {err}");
+    }
+    // "1e3ms" is a second.
+    let s = setup(&base.replace("{X}", "timeout = \"1e3ms\""), serde_json::json!({}));
+    let out = s.cmd(&["check", "scene.toml"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // --precision f32 and --set x=nan are refused, not ignored.
+    let s = setup(&base.replace("{X}", ""), serde_json::json!({}));
+    for (args, msg) in [(vec!["--precision", "f32"], "--precision f32"), (vec!["--set", "x=nan"], "finite")] {
+        let out = s.run("o", &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(msg), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn one_output_folder_takes_one_run_at_a_time() {
+    let grid = "[sweep]\n[[sweep.axes]]\nkey = \"x\"\nvalues = [1.0, 2.0]\n[[sweep.axes]]\nkey = \"y\"\nvalues = [1.0]\n";
+    let s = setup(&scene("jobs = 2", grid), serde_json::json!({ "delay": [1.5, 1.5] }));
+    let mut first = s.cmd(&["run", s.scene.to_str().unwrap(), "--out", "o", "-q"]).stdout(std::process::Stdio::null()).spawn().unwrap();
+    let t = std::time::Instant::now();
+    while s.events().is_empty() && t.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = s.run("o", &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("another softsweep run"), "{err}");
+    assert!(first.wait().unwrap().success());
+    let r = rows(&s.dir.join("o/results.csv"));
+    assert_eq!(r.iter().filter(|r| r["status"] == "ok").count(), 2, "the first run is whole: {r:?}");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s.dir.join("o/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status_counts"]["ok"], 2, "{summary}");
+}
+
+#[test]
+fn a_shard_into_a_finished_run_retires_it() {
+    let s = setup(&scene("jobs = 2", ""), serde_json::json!({}));
+    assert!(s.run("o", &[]).status.success());
+    assert!(s.dir.join("o/results.csv").exists());
+    let out = s.run("o", &["--shard", "1/2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["results.csv", "summary.json", "best.csv", "report.html"] {
+        assert!(!s.dir.join("o").join(f).exists(), "{f} of the finished run was left beside the part");
+    }
+    assert!(s.dir.join("o/part.json").exists());
+    // And a whole run into the shard's folder leaves no part.json for merge to read.
+    assert!(s.run("o", &[]).status.success());
+    assert!(!s.dir.join("o/part.json").exists());
+}
+
+#[test]
+fn too_few_file_descriptors_stop_the_run_without_recording_cases() {
+    let s = setup(&scene("jobs = 200", ""), serde_json::json!({}));
+    let cmd = format!("ulimit -S -n 100; ulimit -H -n 100; exec {} run {} --out o -q", common::bin(), s.scene.display());
+    let out = Command::new("sh").args(["-c", &cmd]).env("STANDIN_PLAN", &s.plan).current_dir(&s.dir).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("file descriptors") && err.contains("command.jobs"), "{err}");
+    assert!(recorded(&s.dir.join("o")).is_empty(), "no case recorded as failed");
+}

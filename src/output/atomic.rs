@@ -46,3 +46,36 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::R
     }
     res.map_err(oe)
 }
+
+/// An exclusive hold on an output folder for the life of a run (`flock(2)` on the folder
+/// itself, so no lock file is left behind; released when the process ends, however it ends).
+/// A second softsweep run, merge or shard into the same folder is refused while one holds it:
+/// two writers would retire each other's temporaries, chunks and work directories.
+#[derive(Debug)]
+pub struct FolderLock {
+    _dir: std::fs::File,
+}
+
+impl FolderLock {
+    /// Take the folder `dir` (which exists), or say that another run holds it.
+    pub fn acquire(dir: &Path) -> Result<FolderLock, Error> {
+        let f = std::fs::File::open(dir).map_err(|source| Error::Output { path: dir.to_path_buf(), source })?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::io::AsRawFd;
+            // SAFETY: flock(2) on a descriptor this function owns; no memory effects.
+            let r = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+            if r != 0 {
+                let e = std::io::Error::last_os_error();
+                if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+                    return Err(Error::Refused {
+                        path: dir.to_path_buf(),
+                        message: "another softsweep run is writing into this folder (it holds the folder's lock); wait for it to end, or use another --out".into(),
+                    });
+                }
+                // A file system without flock (some network mounts): run unlocked.
+            }
+        }
+        Ok(FolderLock { _dir: f })
+    }
+}

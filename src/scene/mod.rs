@@ -18,8 +18,13 @@ use sha2::{Digest, Sha256};
 
 /// SHA-256 of a text, as lowercase hex.
 pub fn sha256_hex(text: &str) -> String {
+    sha256_bytes_hex(text.as_bytes())
+}
+
+/// SHA-256 of bytes, as lowercase hex (a binary file is hashed as it is, never decoded).
+pub fn sha256_bytes_hex(bytes: &[u8]) -> String {
     let mut h = Sha256::new();
-    h.update(text.as_bytes());
+    h.update(bytes);
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 

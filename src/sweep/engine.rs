@@ -112,6 +112,7 @@ pub fn run_path(path: Option<&Path>, job: &Job) -> Result<RunReport, Error> {
             let Go(job, text, file, stem) = self;
             let mut sw = Sweep::<M>::parse(&text, &file, &stem)?;
             sw.prepare(&job.options, &job.sets)?;
+            sw.model.precision_support(job.precision).map_err(|m| Error::Override { arg: format!("--precision {}", job.precision.as_str()), message: m })?;
             let backend = Backend::select(job.backend, job.precision, sw.model.gpu_support())?;
             let mut rep = run(&sw, &backend, &job.run)?;
             rep.note = backend.note.clone();
@@ -319,7 +320,16 @@ pub fn run<M: Model>(sw: &Sweep<M>, backend: &Backend, opt: &RunOptions) -> Resu
         }
     }
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let _lock = crate::output::atomic::FolderLock::acquire(&dir)?;
     prepare_chunks(&dir, &ident, opt.resume)?;
+    if shard.is_some() {
+        // A shard's folder holds chunks and part.json only: a finished run found there (of
+        // this scene or another) is retired before the first chunk is published, as a run
+        // retires it before its outputs.
+        super::finalize::retire_previous(&dir)?;
+    } else if !opt.resume {
+        super::shard::retire_part(&dir)?;
+    }
     sw.model.begin(&crate::model::RunInfo { dir: dir.clone(), identity: ident.clone() })?;
     let plan = chunks(n, chunk_size, shard);
     let progress = Progress::new(planned as u64, opt.quiet);
@@ -546,6 +556,8 @@ fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>, form
         return Err(Error::Merge(format!("{}: the scene rebuilt from the part does not reproduce its identity (another softsweep version?)", dirs[0].display())));
     }
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| sw.out_dir(None));
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
+    let _lock = crate::output::atomic::FolderLock::acquire(&dir)?;
     let same = |f: &dyn Fn(&Part) -> String| if parts.iter().all(|p| f(p) == f(p0)) { f(p0) } else { "mixed".into() };
     let fin = Finish {
         dirs: dirs.to_vec(),

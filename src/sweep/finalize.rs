@@ -188,7 +188,7 @@ fn is_output_name(name: &str) -> bool {
 /// summary.json goes first (a folder without it holds no finished run), then the files it
 /// lists, so that no file of the old run is ever read as the new run's. Only names of this
 /// tool's outputs are removed.
-fn retire_previous(out: &Path) -> Result<(), Error> {
+pub(super) fn retire_previous(out: &Path) -> Result<(), Error> {
     let sp = out.join("summary.json");
     let Ok(text) = std::fs::read_to_string(&sp) else { return Ok(()) };
     let Ok(old) = serde_json::from_str::<serde_json::Value>(&text) else { return Ok(()) };

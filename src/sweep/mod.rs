@@ -94,7 +94,11 @@ impl<M: Model> Sweep<M> {
             let err = |m: String| Error::Override { arg: format!("--set {s}"), message: m };
             let (k, v) = s.split_once('=').ok_or_else(|| err("expected key=value".into()))?;
             let key = self.model.parse_key(k.trim()).map_err(err)?;
-            let v: f64 = v.trim().parse().map_err(|_| err(format!("expected a number after `=`, got `{}`", v.trim())))?;
+            let given = v.trim();
+            let v: f64 = given.parse().map_err(|_| err(format!("expected a number after `=`, got `{given}`")))?;
+            if !v.is_finite() {
+                return Err(err(format!("expected a finite number after `=`, got `{given}`")));
+            }
             self.model.check_set_value(key, v).map_err(err)?;
             let mut b = self.model.base().clone();
             self.model.set(&mut b, key, v);

@@ -48,7 +48,7 @@ pub fn chunks(n: usize, chunk: usize, shard: Option<(usize, usize)>) -> Vec<Rang
     let mut out = vec![];
     let mut s = r.start;
     while s < r.end {
-        let e = (s + c).min(r.end);
+        let e = s.saturating_add(c).min(r.end);
         out.push(s..e);
         s = e;
     }
@@ -100,6 +100,19 @@ pub const PART_FORMAT: &str = "softsweep-part-2";
 /// Write `dir/part.json`.
 pub fn write_part(dir: &Path, part: &Part) -> Result<(), Error> {
     crate::output::atomic::write_json_atomic(&dir.join("part.json"), part)
+}
+
+/// Remove the part.json of an earlier shard run in `dir` (one this tool wrote: its format is
+/// [`PART_FORMAT`] or an older softsweep part's), so that a run of the whole sweep into that
+/// folder does not leave a part manifest beside its outputs for `merge` to read.
+pub fn retire_part(dir: &Path) -> Result<(), Error> {
+    let p = dir.join("part.json");
+    let Ok(text) = std::fs::read_to_string(&p) else { return Ok(()) };
+    let ours = serde_json::from_str::<serde_json::Value>(&text).ok().and_then(|v| v["format"].as_str().map(|f| f.starts_with("softsweep-part"))).unwrap_or(false);
+    if ours {
+        std::fs::remove_file(&p).map_err(|source| Error::Output { path: p.clone(), source })?;
+    }
+    Ok(())
 }
 
 /// Read `dir/part.json`.

@@ -147,14 +147,50 @@ impl CommandModel {
         Ok(run.dir.join(rel))
     }
 
-    /// Prepare the work directory of an attempt: made anew, files copied, templates filled,
-    /// the parameters file written.
-    fn prepare(&self, work: &Path, p: &CommandParams) -> Result<(), Error> {
+    /// Make the work directory of an attempt anew, after checking that nothing in its path
+    /// below the run's folder is a symbolic link (a link would take the driver, and the
+    /// removal of the folder, outside --out), that a folder already there is one softsweep made
+    /// (it holds [`scene::WORK_MARKER`]; anything else is the user's and stops the run) and
+    /// that no process of an earlier attempt there still runs (a driver's solver orphaned by a
+    /// killed softsweep is killed first). The marker, with this attempt's token, is the first
+    /// file written.
+    fn claim(&self, run: &RunInfo, work: &Path, case: usize, attempt: u32, token: &str) -> Result<(), Error> {
         let io = |path: &Path, source: std::io::Error| Error::Output { path: path.to_path_buf(), source };
-        if work.exists() {
-            std::fs::remove_dir_all(work).map_err(|e| io(work, e))?;
+        no_links_below(&run.dir, work)?;
+        match std::fs::symlink_metadata(work) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(work, e)),
+            Ok(m) if m.is_dir() => {
+                let Some(marker) = read_marker(work) else {
+                    return Err(Error::Refused {
+                        path: work.to_path_buf(),
+                        message: format!(
+                            "a folder softsweep did not make (it has no {}) is where case {case} would run, and a run removes its work directories: move it away, or use another --out or command.work_directory",
+                            scene::WORK_MARKER
+                        ),
+                    });
+                };
+                process::stop_token(&marker.token).map_err(|m| Error::Refused { path: work.to_path_buf(), message: m })?;
+                std::fs::remove_dir_all(work).map_err(|e| io(work, e))?;
+            }
+            Ok(_) => {
+                return Err(Error::Refused {
+                    path: work.to_path_buf(),
+                    message: format!("a file softsweep did not write is where case {case}'s work directory would be made; move it away, or use another --out or command.work_directory"),
+                })
+            }
         }
         std::fs::create_dir_all(work).map_err(|e| io(work, e))?;
+        no_links_below(&run.dir, work)?;
+        let marker = Marker { format: MARKER_FORMAT.into(), identity: run.identity.clone(), case, attempt, token: token.to_string(), pid: std::process::id() };
+        let mp = work.join(scene::WORK_MARKER);
+        std::fs::write(&mp, serde_json::to_string(&marker).unwrap_or_default()).map_err(|e| io(&mp, e))
+    }
+
+    /// Fill a claimed work directory: files copied, templates filled, the parameters file
+    /// written.
+    fn prepare(&self, work: &Path, p: &CommandParams) -> Result<(), Error> {
+        let io = |path: &Path, source: std::io::Error| Error::Output { path: path.to_path_buf(), source };
         for f in &self.scene.files {
             let to = work.join(&f.name);
             match &f.template {
@@ -201,6 +237,8 @@ impl CommandModel {
             if let Ok(mut m) = self.attempted.lock() {
                 m.insert(p.case, attempt);
             }
+            let token = format!("{}-{}-{attempt}-{}-{}", &run.identity[..16.min(run.identity.len())], p.case, std::process::id(), process::nonce());
+            self.claim(run, &work, p.case, attempt, &token)?;
             self.prepare(&work, p)?;
             let results = work.join(&s.results_file);
             let abs = std::fs::canonicalize(&work).unwrap_or(work.clone());
@@ -213,9 +251,10 @@ impl CommandModel {
                 ("SOFTSWEEP_PARAMETERS".into(), s.parameters_file.clone()),
                 ("SOFTSWEEP_RESULTS".into(), s.results_file.clone()),
                 ("SOFTSWEEP_BIN".into(), std::env::current_exe().map(|p| p.display().to_string()).unwrap_or_else(|_| "softsweep".into())),
+                (process::TOKEN_VAR.into(), token.clone()),
             ];
             let argv = self.argv(p, &abs, attempt);
-            let exit = process::run(&argv, &abs, &env, s.timeout, &crate::interrupt::requested);
+            let exit = process::run(&argv, &abs, &env, &token, s.timeout, &crate::interrupt::requested);
             last = match exit {
                 Exit::Stopped => return Err(Error::Interrupted { dir: run.dir.clone(), done: 0, planned: 0 }),
                 Exit::Success => match std::fs::read_to_string(&results) {
@@ -238,6 +277,9 @@ impl CommandModel {
                 }
                 Exit::Timeout(limit) => (TIMEOUT, format!("killed after the {limit} s timeout")),
                 Exit::NotStarted(m) => (FAILED, m),
+                // Out of file descriptors or processes: the run's problem, not the case's; the
+                // case is not recorded, so --resume runs it.
+                Exit::Resources(m) => return Err(Error::Refused { path: work.clone(), message: format!("{m}; the run stops (the case is not recorded: lower command.jobs or raise the limit, then --resume)") }),
             };
         }
         if s.keep == Keep::None {
@@ -254,11 +296,11 @@ impl CommandModel {
     fn check_one(&self, key: usize, v: f64) -> Result<(), Invalid> {
         let q = &self.scene.parameters[key];
         if !v.is_finite() {
-            return Err(Invalid::new(q.name.clone(), format!("expected a finite number, got {v}")));
+            return Err(Invalid::new(q.name.clone(), format!("expected a finite number, got {}", crate::output::fmt_f64(v))));
         }
         if q.min.is_some_and(|lo| v < lo) || q.max.is_some_and(|hi| v > hi) {
-            let b = |x: Option<f64>, d: &str| x.map(|x| x.to_string()).unwrap_or_else(|| d.into());
-            return Err(Invalid::new(q.name.clone(), format!("expected a value in [{}, {}], got {v}", b(q.min, "-inf"), b(q.max, "inf"))));
+            let b = |x: Option<f64>, d: &str| x.map(crate::output::fmt_f64).unwrap_or_else(|| d.into());
+            return Err(Invalid::new(q.name.clone(), format!("expected a value in [{}, {}], got {}", b(q.min, "-inf"), b(q.max, "inf"), crate::output::fmt_f64(v))));
         }
         Ok(())
     }
@@ -276,6 +318,59 @@ impl CommandModel {
     fn invalid_outcome(&self, why: &Invalid) -> CommandOutcome {
         CommandOutcome { status: INVALID, values: vec![f64::NAN; self.scene.responses.len()], attempts: 0, seconds: 0.0, message: why.to_string() }
     }
+}
+
+/// Format of [`Marker`].
+const MARKER_FORMAT: &str = "softsweep-work-1";
+
+/// What softsweep writes first into a work directory it makes ([`scene::WORK_MARKER`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Marker {
+    format: String,
+    /// The run identity.
+    identity: String,
+    case: usize,
+    attempt: u32,
+    /// The attempt's token ([`process::TOKEN_VAR`] in every process of the attempt).
+    token: String,
+    /// softsweep's process.
+    pid: u32,
+}
+
+/// The marker of a work directory softsweep made, if it is one.
+fn read_marker(work: &Path) -> Option<Marker> {
+    let p = work.join(scene::WORK_MARKER);
+    let m = std::fs::symlink_metadata(&p).ok()?;
+    if !m.is_file() {
+        return None;
+    }
+    let text = std::fs::read_to_string(&p).ok()?;
+    serde_json::from_str::<Marker>(&text).ok().filter(|m| m.format == MARKER_FORMAT)
+}
+
+/// Refuse a path below `root` any component of which (below `root`) is a symbolic link.
+fn no_links_below(root: &Path, path: &Path) -> Result<(), Error> {
+    let Ok(rel) = path.strip_prefix(root) else {
+        return Err(Error::Refused { path: path.to_path_buf(), message: format!("not inside the run's folder {}", root.display()) });
+    };
+    let mut at = root.to_path_buf();
+    for c in rel.components() {
+        at.push(c);
+        match std::fs::symlink_metadata(&at) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(Error::Refused {
+                    path: at.clone(),
+                    message: format!(
+                        "a symbolic link on the way to a work directory: the driver would run, and softsweep would remove its folder, outside the run's folder {}; remove the link or use another --out",
+                        root.display()
+                    ),
+                })
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    Ok(())
 }
 
 impl Model for CommandModel {
@@ -314,6 +409,8 @@ impl Model for CommandModel {
     }
     /// Everything but `jobs` and `keep` (how many cases run at once and which work directories
     /// stay do not change a result: a run resumed on a bigger node with more jobs continues).
+    /// The scene's folder and the absolute paths of its files are not in it (their contents'
+    /// hashes are): a checkout moved elsewhere resumes and merges.
     fn identity(&self) -> serde_json::Value {
         let mut scene = json!(self.scene);
         if let Some(m) = scene.as_object_mut() {
@@ -396,6 +493,7 @@ impl Model for CommandModel {
     }
     fn begin(&self, run: &RunInfo) -> Result<(), Error> {
         crate::interrupt::install().map_err(Error::Unsupported)?;
+        process::reserve_descriptors(self.scene.jobs).map_err(|m| Error::Refused { path: run.dir.clone(), message: m })?;
         if let Ok(mut r) = self.run.lock() {
             *r = Some(run.clone());
         }
@@ -403,6 +501,12 @@ impl Model for CommandModel {
     }
     fn retry_as_run(&self) -> bool {
         true
+    }
+    fn precision_support(&self, precision: Precision) -> Result<(), String> {
+        match precision {
+            Precision::F64 => Ok(()),
+            _ => Err("a command scene runs your program, which computes in the precision it was written for; --precision f32 would change nothing (leave it out)".into()),
+        }
     }
     fn gpu_support(&self) -> Result<(), String> {
         Err("a command scene runs your program, on the CPU it asks for; there is no GPU kernel to choose".into())

@@ -195,14 +195,30 @@ pub struct Response {
 /// A file copied into each work directory.
 #[derive(Debug, Clone, Serialize)]
 pub struct CopiedFile {
-    /// Where it is read from.
+    /// Where it is read from (not part of the run identity: a moved checkout resumes).
+    #[serde(skip)]
     pub source: PathBuf,
     /// Its name in the work directory.
     pub name: String,
     /// Its text, when it is a template (checked at parse).
     #[serde(skip)]
     pub template: Option<String>,
-    /// SHA-256 of its content (part of the run identity).
+    /// SHA-256 of its bytes (part of the run identity).
+    pub sha256: String,
+}
+
+/// A file the command line names (the driver script, a solver input): hashed so that an edited
+/// driver is seen by `--resume` and `merge`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProgramFile {
+    /// 1-based position in `run` (argv), or 0 for a word of a shell line.
+    pub arg: usize,
+    /// The file as the command line names it (after `{scene_dir}`), relative to the scene's folder.
+    pub name: String,
+    /// Where it was read from (not part of the identity).
+    #[serde(skip)]
+    pub path: PathBuf,
+    /// SHA-256 of its bytes.
     pub sha256: String,
 }
 
@@ -223,6 +239,8 @@ pub struct CommandScene {
     pub results_file: String,
     /// Files copied into each work directory.
     pub files: Vec<CopiedFile>,
+    /// Files named by the command line, hashed (part of the run identity).
+    pub programs: Vec<ProgramFile>,
     /// Work directory template (relative to the run's folder).
     pub work_directory: String,
     /// Which work directories stay.
@@ -239,7 +257,9 @@ pub struct CommandScene {
     pub responses: Vec<Response>,
     /// The objective: response index and whether larger is better.
     pub objective: (usize, bool),
-    /// The scene's folder (the default `{scene_dir}`; files are read relative to it).
+    /// The scene's folder (the default `{scene_dir}`; files are read relative to it). Not part
+    /// of the run identity: a checkout moved elsewhere resumes and merges.
+    #[serde(skip)]
     pub scene_dir: PathBuf,
     /// Base values (NaN: swept).
     pub base: Vec<f64>,
@@ -252,6 +272,20 @@ pub const MAX_COMMAND_CASES: u64 = 100_000;
 /// Placeholders every command line and work directory may use besides the parameter names.
 pub const PLACEHOLDERS: &[&str] = &["case", "parameters", "results", "work_directory", "scene_dir", "attempt"];
 
+/// Columns the sweep engine and this model write beside the parameters and responses
+/// (`case`, a design's `replicates` and `run_order`, the model's `status`, `attempts` and
+/// `message`); with `x_<factor>` and `i_<axis>` for every parameter, a parameter or response
+/// may not take these names (results.csv would hold two columns of one name).
+pub const ENGINE_COLUMNS: &[&str] = &["case", "status", "attempts", "message", "replicates", "run_order"];
+
+/// File names softsweep itself writes in a work directory.
+pub const WORK_FILES: &[&str] = &["stdout.txt", "stderr.txt", WORK_MARKER];
+
+/// The marker softsweep writes first into every work directory it makes: the run identity,
+/// the case, the attempt and the attempt's token (see `process`). A folder at a work
+/// directory's path without it was not made by softsweep and is never removed.
+pub const WORK_MARKER: &str = ".softsweep-work.json";
+
 /// A duration: "900s", "15min", "2h", "1.5 h" or a number of seconds.
 pub fn parse_duration(v: &toml::Value) -> Result<f64, String> {
     let s = match v {
@@ -259,7 +293,9 @@ pub fn parse_duration(v: &toml::Value) -> Result<f64, String> {
         toml::Value::Float(f) => *f,
         toml::Value::String(t) => {
             let t = t.trim();
-            let split = t.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(t.len());
+            // The unit is the trailing run of letters; the number before it may have an
+            // exponent ("1e3ms", "1.5e-1 h").
+            let split = t.trim_end_matches(|c: char| c.is_ascii_alphabetic()).len();
             let (num, unit) = (t[..split].trim(), t[split..].trim());
             let x: f64 = num.parse().map_err(|_| format!("expected a duration such as \"900s\", \"15min\" or \"2h\", got {t:?}"))?;
             let scale = match unit {
@@ -273,10 +309,11 @@ pub fn parse_duration(v: &toml::Value) -> Result<f64, String> {
         }
         other => return Err(format!("expected a duration such as \"900s\" or a number of seconds, got {other}")),
     };
-    if s.is_finite() && s > 0.0 {
+    // A year at most: beyond it a timeout is a typo (and Duration arithmetic stays finite).
+    if s.is_finite() && s > 0.0 && s <= 366.0 * 86_400.0 {
         Ok(s)
     } else {
-        Err(format!("expected a positive duration, got {s} s"))
+        Err(format!("expected a positive duration of at most a year, got {} s", crate::output::fmt_f64(s)))
     }
 }
 
@@ -384,6 +421,36 @@ pub fn stays_inside(p: &str) -> bool {
     !p.is_empty() && path.components().all(|c| matches!(c, Component::Normal(_)))
 }
 
+/// The files the command line names, hashed: every argument (every word of a shell line) that,
+/// with `{scene_dir}` filled and no other placeholder, names an existing file read from the
+/// scene's folder (a program found on PATH, such as `python3`, is not hashed).
+fn program_files(run: &[String], shell: bool, scene_dir: &Path) -> Result<Vec<ProgramFile>, String> {
+    let words: Vec<(usize, String)> = if shell {
+        run.iter().flat_map(|l| l.split_whitespace().map(|w| (0, w.trim_matches(['\'', '"']).to_string())).collect::<Vec<_>>()).collect()
+    } else {
+        run.iter().enumerate().map(|(i, a)| (i + 1, a.clone())).collect()
+    };
+    let mut out = vec![];
+    for (arg, w) in words {
+        let Ok(ph) = placeholders(&w) else { continue };
+        if ph.iter().any(|(_, n)| n != "scene_dir") {
+            continue;
+        }
+        let filled = substitute(&w, &|_| scene_dir.display().to_string());
+        if filled.is_empty() {
+            continue;
+        }
+        let path = if Path::new(&filled).is_absolute() { PathBuf::from(&filled) } else { scene_dir.join(&filled) };
+        if !path.is_file() {
+            continue;
+        }
+        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {} (named by the command line): {e}", path.display()))?;
+        let name = path.strip_prefix(scene_dir).map(|p| p.display().to_string()).unwrap_or(filled);
+        out.push(ProgramFile { arg, name, path, sha256: crate::scene::sha256_bytes_hex(&bytes) });
+    }
+    Ok(out)
+}
+
 /// Parse and validate a command scene's text.
 pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelope), SceneError> {
     let sf: CommandSceneFile = crate::scene::parse_toml(text, file)?;
@@ -404,6 +471,9 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
         check_name(&p.name).map_err(|m| inv(&format!("{key}.name"), m))?;
         if PLACEHOLDERS.contains(&p.name.as_str()) {
             return Err(inv(&format!("{key}.name"), format!("`{}` is a placeholder of the command line; expected another name", p.name)));
+        }
+        if ENGINE_COLUMNS.contains(&p.name.as_str()) {
+            return Err(inv(&format!("{key}.name"), format!("`{}` is a column results.csv already has ({}); expected another name", p.name, ENGINE_COLUMNS.join(", "))));
         }
         if names.contains(&p.name) {
             return Err(inv(&format!("{key}.name"), format!("`{}` names two parameters", p.name)));
@@ -433,8 +503,8 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
     for (i, r) in c.responses.iter().enumerate() {
         let key = format!("command.responses[{}]", i + 1);
         check_name(&r.name).map_err(|m| inv(&format!("{key}.name"), m))?;
-        if rnames.contains(&r.name) || names.contains(&r.name) || ["case", "status", "attempts", "message"].contains(&r.name.as_str()) {
-            return Err(inv(&format!("{key}.name"), format!("`{}` is already a column (a parameter, another response, or case/status/attempts/message)", r.name)));
+        if rnames.contains(&r.name) || names.contains(&r.name) || ENGINE_COLUMNS.contains(&r.name.as_str()) {
+            return Err(inv(&format!("{key}.name"), format!("`{}` is already a column (a parameter, another response, or one of {})", r.name, ENGINE_COLUMNS.join(", "))));
         }
         rnames.push(r.name.clone());
         match r.goal.as_deref() {
@@ -448,6 +518,22 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
             Some(g) => return Err(inv(&format!("{key}.goal"), format!("expected \"maximize\" or \"minimize\", got {g:?}"))),
         }
         responses.push(Response { name: r.name.clone(), unit: r.unit.clone().unwrap_or_else(|| "-".into()) });
+    }
+    // `x_<factor>` (a design's coded values) and `i_<axis>` (a grid's indices) are columns of
+    // results.csv for every parameter that is swept; no parameter or response may take them.
+    let all_names = c.parameters.iter().map(|p| (&p.name, "command.parameters")).chain(c.responses.iter().map(|r| (&r.name, "command.responses")));
+    for (i, (n, table)) in all_names.enumerate() {
+        let idx = if i < c.parameters.len() { i + 1 } else { i + 1 - c.parameters.len() };
+        for prefix in ["x_", "i_"] {
+            if let Some(rest) = n.strip_prefix(prefix) {
+                if names.iter().any(|p| p == rest) {
+                    return Err(inv(
+                        &format!("{table}[{idx}].name"),
+                        format!("`{n}` is the column results.csv writes for parameter `{rest}` ({} of a swept parameter); expected another name", if prefix == "x_" { "the coded value" } else { "the grid index" }),
+                    ));
+                }
+            }
+        }
     }
     // Formats and file names.
     let parameters_format = match c.parameters_format.as_deref().unwrap_or("json") {
@@ -471,6 +557,9 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
         let n = v.clone().unwrap_or_else(|| d.to_string());
         if n.is_empty() || n.contains(['/', '\\']) || n == "." || n == ".." || n.chars().any(char::is_control) {
             return Err(inv(key, format!("expected a plain file name (no folder), got {n:?}")));
+        }
+        if WORK_FILES.contains(&n.as_str()) {
+            return Err(inv(key, format!("{n:?} is a file softsweep writes in every work directory ({}); expected another name", WORK_FILES.join(", "))));
         }
         Ok(n)
     };
@@ -499,8 +588,9 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
             for (i, a) in v.iter().enumerate() {
                 check_placeholders(&format!("command.run[{}]", i + 1), a)?;
             }
-            // The program must exist now, not fail every case later.
-            let prog = &v[0];
+            // The program must exist now, not fail every case later ({scene_dir} is known now;
+            // a program named by another placeholder is found when its case runs).
+            let prog = &substitute(&v[0], &|n| if n == "scene_dir" { scene_dir.display().to_string() } else { format!("{{{n}}}") });
             if placeholders(prog).map(|p| p.is_empty()).unwrap_or(false) {
                 let found = if prog.contains('/') {
                     let p = if Path::new(prog).is_absolute() { PathBuf::from(prog) } else { scene_dir.join(prog) };
@@ -562,10 +652,10 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
         let source = if Path::new(f).is_absolute() { PathBuf::from(f) } else { scene_dir.join(f) };
         let bytes = std::fs::read(&source).map_err(|e| inv(&key, format!("cannot read {}: {e} (a file, read from the scene's folder)", source.display())))?;
         let name = Path::new(f).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        if name.is_empty() || files.iter().any(|g| g.name == name) || name == parameters_file || name == results_file {
+        if name.is_empty() || files.iter().any(|g| g.name == name) || name == parameters_file || name == results_file || WORK_FILES.contains(&name.as_str()) {
             return Err(inv(&key, format!("two files would be copied to the same name {name:?} in the work directory (or it is the parameters or results file)")));
         }
-        files.push(CopiedFile { source, name, template: None, sha256: crate::scene::sha256_hex(&String::from_utf8_lossy(&bytes)) });
+        files.push(CopiedFile { source, name, template: None, sha256: crate::scene::sha256_bytes_hex(&bytes) });
     }
     for (i, t) in c.template.iter().enumerate() {
         let key = format!("command.template[{}]", i + 1);
@@ -587,7 +677,9 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
         files[k].template = Some(text);
     }
     let objective = objective.unwrap_or((0, true));
+    let programs = program_files(&run, shell, &scene_dir).map_err(|m| inv("command.run", m))?;
     let scene = CommandScene {
+        programs,
         run,
         shell,
         parameters_format,
@@ -641,6 +733,9 @@ mod tests {
         assert_eq!(parse_duration(&toml::Value::String("2 h".into())).unwrap(), 7200.0);
         assert_eq!(parse_duration(&toml::Value::Integer(5)).unwrap(), 5.0);
         assert!(parse_duration(&toml::Value::String("5 days".into())).is_err());
+        assert_eq!(parse_duration(&toml::Value::String("1e3ms".into())).unwrap(), 1.0);
+        assert_eq!(parse_duration(&toml::Value::String("1.5e-1 h".into())).unwrap(), 540.0);
+        assert!(parse_duration(&toml::Value::String("1e9h".into())).is_err());
         assert!(parse_duration(&toml::Value::Integer(0)).is_err());
     }
 

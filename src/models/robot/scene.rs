@@ -292,8 +292,8 @@ impl Params {
         if !self.low.is_finite() {
             return bad("input.low", format!("expected a finite number, got {}", self.low));
         }
-        if !self.amplitude.is_finite() {
-            return bad("input.amplitude", format!("expected a finite number, got {}", self.amplitude));
+        if !(self.amplitude.is_finite() && self.amplitude >= 0.0) {
+            return bad("input.amplitude", format!("expected a finite number >= 0 (the high level is low + amplitude), got {}", crate::output::fmt_f64(self.amplitude)));
         }
         pos(self.period, || "input.period".into())?;
         if !(self.duty > 0.0 && self.duty < 1.0) {
