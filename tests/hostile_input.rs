@@ -461,6 +461,45 @@ fn item16_a_run_of_a_trillion_cases_needs_yes_and_says_how_long() {
     assert_eq!(code, 0, "{err}");
 }
 
+// ---- Issue 34 (the second hostile pass): each test failed on the code before its fix.
+
+#[test]
+fn item17_a_closed_stdout_ends_the_printing_not_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(dir.path(), "s", "");
+    let o = dir.path().join("o");
+    for args in [vec!["run", p(&s), "--out", p(&o), "-q"], vec!["check", p(&s)]] {
+        // A pipe whose reader is gone before softsweep writes (`softsweep run | head -0`).
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let r = Command::new(common::bin()).args(&args).stdout(writer).stderr(std::process::Stdio::piped()).output().unwrap();
+        assert_eq!(r.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert!(!String::from_utf8_lossy(&r.stderr).contains("panicked"));
+    }
+    assert!(o.join("results.csv").exists() && o.join("summary.json").exists(), "the run's files are whole");
+}
+
+#[test]
+fn item18_non_finite_overrides_and_a_negative_amplitude_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(dir.path(), "s", "");
+    for set in ["input.period=nan", "input.period=inf", "valves.k2=-inf"] {
+        let o = dir.path().join("o");
+        let (code, _, err) = run(&["run", p(&s), "--set", set, "--out", p(&o), "-q"]);
+        assert!(!o.exists(), "{set}: a refused run writes nothing");
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(err.contains(set) && err.contains("finite"), "{set}: {err}");
+    }
+    let text = std::fs::read_to_string(&s).unwrap();
+    assert!(text.contains("amplitude = "), "the small scene sets the amplitude");
+    let neg = dir.path().join("neg.toml");
+    let line = text.lines().find(|l| l.trim_start().starts_with("amplitude = ")).unwrap();
+    std::fs::write(&neg, text.replace(line, "amplitude = -83.0")).unwrap();
+    let (code, _, err) = run(&["check", p(&neg)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("input.amplitude") && err.contains(">= 0"), "{err}");
+}
+
 // ---- Fuzz-style properties.
 
 /// Numbers a hostile user types.

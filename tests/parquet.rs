@@ -81,6 +81,14 @@ fn parquet_alone_resumes_and_merges_as_csv_does() {
     }
     run(dir.path(), &["merge", "parts/3", "parts/1", "parts/2", "--out", "merged", "--format", "parquet"]);
     assert_eq!(parquet_rows(&dir.path().join("merged/results.parquet")), parquet_rows(&dir.path().join("one/results.parquet")));
+    // Byte for byte, as docs/CLUSTER.md promises, also where the shards cut the chunks
+    // (4 cases a chunk, shards of 2: the parts' chunks end at cases 2 and 4).
+    run(dir.path(), &["run", "s.toml", "--out", "four", "--format", "parquet", "--chunk", "4", "-q"]);
+    for k in 1..=3 {
+        run(dir.path(), &["run", "s.toml", "--shard", &format!("{k}/3"), "--out", &format!("p4/{k}"), "--chunk", "4", "-q"]);
+    }
+    run(dir.path(), &["merge", "p4/1", "p4/2", "p4/3", "--out", "m4", "--format", "parquet"]);
+    assert_eq!(std::fs::read(dir.path().join("m4/results.parquet")).unwrap(), std::fs::read(dir.path().join("four/results.parquet")).unwrap());
     // A later CSV run into the same folder retires the stale Parquet file.
     run(dir.path(), &["run", "s.toml", "--out", "one", "--chunk", "2", "-q"]);
     assert!(dir.path().join("one/results.csv").exists() && !dir.path().join("one/results.parquet").exists());

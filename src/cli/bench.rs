@@ -58,9 +58,9 @@ pub fn run(a: Args) -> Result<(), Error> {
     });
     let opt = BenchOptions { out: a.out, cases: a.cases, backend: a.backend, quick: a.quick, repeat: a.repeat, peers, sets: a.sets, quiet: a.quiet };
     let rep = bench::run(a.scene.as_deref(), &opt)?;
-    println!("softsweep bench: {} configurations on {} cases -> {}", rep.rows.len(), rep.sample.len(), rep.dir.display());
+    say!("softsweep bench: {} configurations on {} cases -> {}", rep.rows.len(), rep.sample.len(), rep.dir.display());
     for n in &rep.notes {
-        println!("note: {n}");
+        say!("note: {n}");
     }
     Ok(())
 }

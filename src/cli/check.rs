@@ -15,19 +15,19 @@ pub struct Args {
 impl SceneVisit for Args {
     type Out = ();
     fn visit<M: Model>(self, sw: Sweep<M>) -> Result<(), Error> {
-        println!("{}: {}, {} cases", sw.env.source, sw.model.describe(), sw.count());
+        say!("{}: {}, {} cases", sw.env.source, sw.model.describe(), sw.count());
         if let Some(d) = &sw.space.design {
-            println!("  design {}: {} points ({} design rows)", d.kind.as_str(), d.points.len(), d.rows);
+            say!("  design {}: {} points ({} design rows)", d.kind.as_str(), d.points.len(), d.rows);
             for f in &d.factors {
-                println!("  factor {} ({}, {}): [{}, {}]{}", f.name, sw.model.canonical(f.key), sw.model.unit(f.key), f.low, f.high, if f.log { " log-coded" } else { "" });
+                say!("  factor {} ({}, {}): [{}, {}]{}", f.name, sw.model.canonical(f.key), sw.model.unit(f.key), f.low, f.high, if f.log { " log-coded" } else { "" });
             }
         }
         for a in &sw.space.axes {
             let (lo, hi) = a.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
-            println!("  axis {} ({}, {}): {} values in [{lo}, {hi}]", a.name, sw.model.canonical(a.key), sw.model.unit(a.key), a.values.len());
+            say!("  axis {} ({}, {}): {} values in [{lo}, {hi}]", a.name, sw.model.canonical(a.key), sw.model.unit(a.key), a.values.len());
         }
         for l in sw.model.describe_more() {
-            println!("  {l}");
+            say!("  {l}");
         }
         Ok(())
     }

@@ -20,8 +20,8 @@ pub struct Args {
 pub fn run(a: Args) -> Result<(), Error> {
     let rep = crate::sweep::merge(&a.parts, a.out.as_deref(), a.format)?;
     let s = &rep.summary;
-    println!("softsweep merge: {} parts, {} cases -> {}", a.parts.len(), s["cases"], rep.dir.display());
-    println!("status: {}", s["status_counts"]);
-    println!("best: {}", s["best"]);
+    say!("softsweep merge: {} parts, {} cases -> {}", a.parts.len(), s["cases"], rep.dir.display());
+    say!("status: {}", s["status_counts"]);
+    say!("best: {}", s["best"]);
     Ok(())
 }

@@ -43,11 +43,11 @@ impl SceneVisit for Args {
         let r = refine(&sw, &opt, &backend)?;
         let dir = self.out.clone().unwrap_or_else(|| sw.out_dir(None).join("refine"));
         let js = write(&sw, &opt, &r, &backend, &dir)?;
-        println!(
+        say!(
             "softsweep refine: best {} {:.6} at case {} after {} evaluations ({:.1} % of the {}-case grid, {} levels) -> {}",
             r.metric, r.best, r.best_case, r.evaluations, 100.0 * r.evaluations as f64 / r.fine_cases as f64, r.fine_cases, r.levels.len(), dir.display()
         );
-        println!("best: {}", js["best"]);
+        say!("best: {}", js["best"]);
         Ok(())
     }
 }

@@ -75,11 +75,11 @@ pub fn run(a: Args) -> Result<(), Error> {
             let d = &js[k];
             format!("case {} (nominal J_vol {:.6}, rank {}; p{} {:.6})", d["case"], d["nominal_j_vol"].as_f64().unwrap_or(f64::NAN), d["nominal_rank"], 100.0 * a.quantile, d["score"].as_f64().unwrap_or(f64::NAN))
         };
-        println!("softsweep robust --rank: {} designs drawn {} times each ({} evaluations) -> {}", r.designs.len(), a.draws, r.evaluations, dir.display());
-        println!("robust best:  {}", show("robust_best"));
-        println!("nominal best: {}", show("nominal_best"));
+        say!("softsweep robust --rank: {} designs drawn {} times each ({} evaluations) -> {}", r.designs.len(), a.draws, r.evaluations, dir.display());
+        say!("robust best:  {}", show("robust_best"));
+        say!("nominal best: {}", show("nominal_best"));
         if !r.complete {
-            println!("note: {} designs with nominal J_vol above the best score were not drawn (--max-candidates)", r.undrawn_above_best);
+            say!("note: {} designs with nominal J_vol above the best score were not drawn (--max-candidates)", r.undrawn_above_best);
         }
         return Ok(());
     }
@@ -99,14 +99,14 @@ pub fn run(a: Args) -> Result<(), Error> {
     let dir = a.out.clone().unwrap_or_else(|| base.out_dir(None).join("robust"));
     robust::write_study(&base, &case, a.case, &study, &r, &backend, &dir)?;
     let s = &r.j_vol;
-    println!(
+    say!(
         "softsweep robust: nominal J_vol {:.6} ({}); over {} draws of {:.2} % K error: mean {:.6}, std {:.2e}, p5 {:.6}, p50 {:.6}, p95 {:.6}, range [{:.6}, {:.6}] -> {}",
         r.nominal, r.nominal_status.as_str(), s.n, 100.0 * a.tolerance, s.mean, s.std, s.p5, s.p50, s.p95, s.min, s.max, dir.display()
     );
     if let (Some(l0), Some(l)) = (r.nominal_locomotion_mm, &r.locomotion_mm) {
-        println!("locomotion: nominal {l0:.2} mm per cycle; mean {:.2}, p5 {:.2}, p50 {:.2}, p95 {:.2} mm", l.mean, l.p5, l.p50, l.p95);
+        say!("locomotion: nominal {l0:.2} mm per cycle; mean {:.2}, p5 {:.2}, p50 {:.2}, p95 {:.2} mm", l.mean, l.p5, l.p50, l.p95);
     }
-    println!("status: {:?}", r.status_counts);
-    println!("dJ/dlnK: {}", r.sensitivity.iter().enumerate().map(|(i, v)| format!("K{} {v:.4e}", i + 1)).collect::<Vec<_>>().join(", "));
+    say!("status: {:?}", r.status_counts);
+    say!("dJ/dlnK: {}", r.sensitivity.iter().enumerate().map(|(i, v)| format!("K{} {v:.4e}", i + 1)).collect::<Vec<_>>().join(", "));
     Ok(())
 }

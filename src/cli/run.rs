@@ -70,11 +70,11 @@ pub fn run(a: Args) -> Result<(), Error> {
     }
     let s = &rep.summary;
     if let Some((k, n)) = rep.shard {
-        println!("softsweep: shard {k}/{n}: {} chunks, {} cases -> {} (combine the parts with `softsweep merge`)", s["chunks"], s["cases"], rep.dir.display());
+        say!("softsweep: shard {k}/{n}: {} chunks, {} cases -> {} (combine the parts with `softsweep merge`)", s["chunks"], s["cases"], rep.dir.display());
         return Ok(());
     }
     let cases = s["cases"].as_u64().unwrap_or(0);
-    println!(
+    say!(
         "softsweep: {cases} cases in {:.3} s ({:.0} cases/s, {} {}) -> {}",
         rep.elapsed_s,
         cases as f64 / rep.elapsed_s.max(1e-9),
@@ -82,7 +82,7 @@ pub fn run(a: Args) -> Result<(), Error> {
         s["precision"].as_str().unwrap_or(""),
         rep.dir.display()
     );
-    println!("status: {}", s["status_counts"]);
-    println!("best: {}", s["best"]);
+    say!("status: {}", s["status_counts"]);
+    say!("best: {}", s["best"]);
     Ok(())
 }

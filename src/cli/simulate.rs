@@ -64,7 +64,7 @@ fn spiral(a: &Args) -> Result<(), Error> {
     let ic = case.impact.as_ref().expect("an impact case");
     let o = ic.outcome(&r, f64::NAN, f64::NAN);
     let st = <SpiralModel as Model>::STATUSES[o.status];
-    println!(
+    say!(
         "softsweep: {} -> status {st}, time_to_impact {:.6} s, frequency {:.4} Hz, peak_force {:.4} N, tip_speed {:.4} m/s, contact_arc {:.4}, steps {}",
         path.display(), o.time_to_impact, o.frequency, o.peak_force, o.tip_speed, o.contact_arc, r.steps
     );
@@ -106,7 +106,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let (o, samples) = trajectory::record(&p, a.precision, a.samples, a.all_cycles);
     let dir = sw.out_dir(a.out.as_deref());
     let path = trajectory::write(&dir, &sw.env.name, &p, &o, &samples, a.all_cycles)?;
-    println!(
+    say!(
         "softsweep: {} -> j_vol {:.6} v_fwd {:.6} v_rev {:.6} t_b {:?} t_c {:?} t_e {:?} t_f {:?} cycles {} status {} steps {} rejected {} rhs {} jac {}",
         path.display(), o.j_vol, o.v_fwd, o.v_rev, o.t_b, o.t_c, o.t_e, o.t_f, o.cycles, o.status.as_str(), o.stats.steps, o.stats.rejected, o.stats.rhs_evals, o.stats.jac_evals
     );

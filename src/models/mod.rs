@@ -47,8 +47,17 @@ pub fn scene_text(path: Option<&std::path::Path>) -> Result<(String, String, Str
     match path {
         None => Ok((DEFAULT_SCENE.to_string(), DEFAULT_SCENE_NAME.to_string(), DEFAULT_SCENE_STEM.to_string())),
         Some(p) => {
+            use std::io::Read;
+            // A scene is a page of TOML: more than this is not one (and a device such as
+            // /dev/zero, or a FIFO nobody closes, must not be read forever).
+            const MAX_SCENE: u64 = 64 << 20;
             let file = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|source| SceneError::Io { file: file.clone(), source })?;
+            let io = |source: std::io::Error| SceneError::Io { file: file.clone(), source };
+            let mut text = String::new();
+            std::fs::File::open(p).map_err(io)?.take(MAX_SCENE + 1).read_to_string(&mut text).map_err(io)?;
+            if text.len() as u64 > MAX_SCENE {
+                return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidData, format!("more than {} MiB; a scene file is TOML text", MAX_SCENE >> 20))).into());
+            }
             Ok((text, file, crate::scene::stem_of(p)))
         }
     }

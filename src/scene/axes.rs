@@ -521,7 +521,7 @@ pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
             return err("values", "the axis is empty; expected at least one value".into());
         }
         if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-            return err("values", format!("expected finite numbers, got {x}"));
+            return err("values", format!("expected finite numbers, got {x:?}"));
         }
         return Ok(v.clone());
     }
@@ -543,7 +543,7 @@ pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
                 return err("log", "a log range takes `count`, not `step`".into());
             }
             if !(step > 0.0 && step.is_finite()) {
-                return err("step", format!("expected a positive step, got {step}"));
+                return err("step", format!("expected a positive step, got {step:?}"));
             }
             let n = ((stop - start) / step * (1.0 + 1e-12) + 1e-9).floor() as u64 + 1;
             if n > MAX_AXIS {
@@ -567,7 +567,7 @@ pub fn axis_values(a: &AxisSpec) -> Result<Vec<f64>, (String, String)> {
             let m = (count - 1) as f64;
             if a.log {
                 if !(start > 0.0) {
-                    return err("start", format!("a log range needs start > 0, got {start}"));
+                    return err("start", format!("a log range needs start > 0, got {start:?}"));
                 }
                 let (l0, l1) = (start.ln(), stop.ln());
                 distinct((0..count).map(|i| if i == count - 1 { stop } else { (l0 + (l1 - l0) * i as f64 / m).exp() }).collect(), "count")

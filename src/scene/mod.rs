@@ -21,6 +21,18 @@ pub fn sha256_hex(text: &str) -> String {
     sha256_bytes_hex(text.as_bytes())
 }
 
+/// SHA-256 of a file's bytes, streamed (a mesh of gigabytes is not read into memory), as
+/// lowercase hex; Err for anything but a regular file (a device such as /dev/zero never ends).
+pub fn sha256_file_hex(path: &std::path::Path) -> std::io::Result<String> {
+    let m = std::fs::metadata(path)?;
+    if !m.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
+    let mut h = Sha256::new();
+    std::io::copy(&mut std::fs::File::open(path)?, &mut h)?;
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
 /// SHA-256 of bytes, as lowercase hex (a binary file is hashed as it is, never decoded).
 pub fn sha256_bytes_hex(bytes: &[u8]) -> String {
     let mut h = Sha256::new();

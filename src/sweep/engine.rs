@@ -556,6 +556,9 @@ fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>, form
         return Err(Error::Merge(format!("{}: the scene rebuilt from the part does not reproduce its identity (another softsweep version?)", dirs[0].display())));
     }
     let dir = out.map(Path::to_path_buf).unwrap_or_else(|| sw.out_dir(None));
+    // The folder is held for the merge; one this merge made is removed again if it fails (a
+    // refused merge leaves no folder).
+    let made = !dir.exists();
     std::fs::create_dir_all(&dir).map_err(|source| Error::Output { path: dir.clone(), source })?;
     let _lock = crate::output::atomic::FolderLock::acquire(&dir)?;
     let same = |f: &dyn Fn(&Part) -> String| if parts.iter().all(|p| f(p) == f(p0)) { f(p0) } else { "mixed".into() };
@@ -576,7 +579,15 @@ fn merge_as<M: Model>(dirs: &[PathBuf], parts: &[Part], out: Option<&Path>, form
     };
     let cpu = Backend::cpu(p0.precision);
     let source = if sw.env.output.results { CellSource::Rows } else { CellSource::Evaluate(&cpu) };
-    let summary = finalize(&sw, &fin, None, &dir, &source)?;
+    let summary = match finalize(&sw, &fin, None, &dir, &source) {
+        Ok(s) => s,
+        Err(e) => {
+            if made {
+                let _ = std::fs::remove_dir_all(&dir);
+            }
+            return Err(e);
+        }
+    };
     let elapsed_s = summary["elapsed_s"].as_f64().unwrap_or(0.0);
     Ok(RunReport { dir, summary, shard: None, evaluated: 0, elapsed_s, note: None })
 }

@@ -250,7 +250,13 @@ fn publish<M: Model>(
         // (the error of either, as it happened).
         let mut bad: Option<Error> = None;
         let rpath = out.join("results.csv");
-        // Each chunk's rows: to results.csv as they are read, to the Parquet table per chunk.
+        // Each chunk's rows: to results.csv as they are read, to the Parquet table in row groups
+        // of `chunk_size` cases counted from case 0 (a single run's chunks; a merge's parts cut
+        // their chunks at shard boundaries, and regrouping makes its file the single run's,
+        // byte for byte). One row is one line of a chunk.
+        let group = fin.chunk_size.max(1);
+        let mut pending = String::new();
+        let mut next_case = 0usize;
         let mut each = |sink: &mut dyn FnMut(&str) -> Result<(), Error>| -> std::io::Result<()> {
             for (p, _) in chunks {
                 let mut text = String::new();
@@ -261,7 +267,17 @@ fn publish<M: Model>(
                     sink(line)
                 });
                 let got = got.and_then(|r| match table.as_mut() {
-                    Some(t) => t.push_csv(&text).map(|_| r),
+                    Some(t) => {
+                        for line in text.split_inclusive('\n') {
+                            pending.push_str(line);
+                            next_case += 1;
+                            if next_case % group == 0 {
+                                t.push_csv(&pending)?;
+                                pending.clear();
+                            }
+                        }
+                        Ok(r)
+                    }
                     None => Ok(r),
                 });
                 match got {
@@ -294,7 +310,10 @@ fn publish<M: Model>(
         if fin.format.csv() {
             files.push("results.csv".to_string());
         }
-        if let Some(t) = table {
+        if let Some(mut t) = table {
+            if !pending.is_empty() {
+                t.push_csv(&pending)?;
+            }
             t.finish()?;
             files.push("results.parquet".to_string());
         }

@@ -444,9 +444,9 @@ fn program_files(run: &[String], shell: bool, scene_dir: &Path) -> Result<Vec<Pr
         if !path.is_file() {
             continue;
         }
-        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {} (named by the command line): {e}", path.display()))?;
+        let sha256 = crate::scene::sha256_file_hex(&path).map_err(|e| format!("cannot read {} (named by the command line): {e}", path.display()))?;
         let name = path.strip_prefix(scene_dir).map(|p| p.display().to_string()).unwrap_or(filled);
-        out.push(ProgramFile { arg, name, path, sha256: crate::scene::sha256_bytes_hex(&bytes) });
+        out.push(ProgramFile { arg, name, path, sha256 });
     }
     Ok(out)
 }
@@ -650,12 +650,12 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
     for (i, f) in c.files.iter().enumerate() {
         let key = format!("command.files[{}]", i + 1);
         let source = if Path::new(f).is_absolute() { PathBuf::from(f) } else { scene_dir.join(f) };
-        let bytes = std::fs::read(&source).map_err(|e| inv(&key, format!("cannot read {}: {e} (a file, read from the scene's folder)", source.display())))?;
+        let sha256 = crate::scene::sha256_file_hex(&source).map_err(|e| inv(&key, format!("cannot read {}: {e} (a file, read from the scene's folder)", source.display())))?;
         let name = Path::new(f).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         if name.is_empty() || files.iter().any(|g| g.name == name) || name == parameters_file || name == results_file || WORK_FILES.contains(&name.as_str()) {
             return Err(inv(&key, format!("two files would be copied to the same name {name:?} in the work directory (or it is the parameters or results file)")));
         }
-        files.push(CopiedFile { source, name, template: None, sha256: crate::scene::sha256_bytes_hex(&bytes) });
+        files.push(CopiedFile { source, name, template: None, sha256 });
     }
     for (i, t) in c.template.iter().enumerate() {
         let key = format!("command.template[{}]", i + 1);

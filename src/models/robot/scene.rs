@@ -240,19 +240,19 @@ impl Params {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err((k(), format!("expected a positive number, got {v}")))
+                Err((k(), format!("expected a positive number, got {v:?}")))
             }
         }
         fn nonneg(v: f64, k: impl FnOnce() -> String) -> Result<(), (String, String)> {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err((k(), format!("expected a number >= 0, got {v}")))
+                Err((k(), format!("expected a number >= 0, got {v:?}")))
             }
         }
         pos(self.density, || "fluid.density".into())?;
         if !(self.cd > 0.0 && self.cd <= 1.0) {
-            return bad("fluid.discharge_coefficient", format!("expected a number in (0, 1], got {}", self.cd));
+            return bad("fluid.discharge_coefficient", format!("expected a number in (0, 1], got {:?}", self.cd));
         }
         for (i, v) in self.valves.iter().enumerate() {
             let p = || format!("valves[{}]", i + 1);
@@ -264,7 +264,7 @@ impl Params {
             }
             if let Some(cd) = v.cd {
                 if !(cd > 0.0 && cd <= 1.0) {
-                    return bad(&format!("{}.cd", p()), format!("expected a number in (0, 1], got {cd}"));
+                    return bad(&format!("{}.cd", p()), format!("expected a number in (0, 1], got {cd:?}"));
                 }
             }
         }
@@ -278,7 +278,7 @@ impl Params {
             }
             for (n, c) in a.coefficients.iter().enumerate() {
                 if !c.is_finite() {
-                    return bad(&format!("{}.coefficients[{}]", p(), n + 1), format!("expected a finite number, got {c}"));
+                    return bad(&format!("{}.coefficients[{}]", p(), n + 1), format!("expected a finite number, got {c:?}"));
                 }
             }
             if let Some(v) = a.vref {
@@ -290,14 +290,14 @@ impl Params {
         }
         nonneg(self.laminar, || "laminar.pressure".into())?;
         if !self.low.is_finite() {
-            return bad("input.low", format!("expected a finite number, got {}", self.low));
+            return bad("input.low", format!("expected a finite number, got {:?}", self.low));
         }
         if !(self.amplitude.is_finite() && self.amplitude >= 0.0) {
             return bad("input.amplitude", format!("expected a finite number >= 0 (the high level is low + amplitude), got {}", crate::output::fmt_f64(self.amplitude)));
         }
         pos(self.period, || "input.period".into())?;
         if !(self.duty > 0.0 && self.duty < 1.0) {
-            return bad("input.duty", format!("expected a number in (0, 1), got {}", self.duty));
+            return bad("input.duty", format!("expected a number in (0, 1), got {:?}", self.duty));
         }
         if self.waveform == WaveKind::Trapezoid {
             pos(self.rise, || "input.rise".into())?;
@@ -305,7 +305,7 @@ impl Params {
             if self.rise > tf || tf + self.rise > self.period {
                 return bad(
                     "input.rise",
-                    format!("expected rise <= duty * period ({tf}) and duty * period + rise <= period ({}), got {}", self.period, self.rise),
+                    format!("expected rise <= duty * period ({tf:?}) and duty * period + rise <= period ({:?}), got {:?}", self.period, self.rise),
                 );
             }
         }
@@ -314,31 +314,31 @@ impl Params {
         if self.anchor <= self.contact {
             return bad(
                 "events.anchor",
-                format!("expected the anchoring volume V_a > the contact volume V_c = {}, got {}", self.contact, self.anchor),
+                format!("expected the anchoring volume V_a > the contact volume V_c = {:?}, got {:?}", self.contact, self.anchor),
             );
         }
         for (j, w) in self.weights.iter().enumerate() {
             if !w.is_finite() {
-                return bad(&format!("objective.c{}", j + 1), format!("expected a finite number, got {w}"));
+                return bad(&format!("objective.c{}", j + 1), format!("expected a finite number, got {w:?}"));
             }
         }
         match self.method {
             MethodKind::Rk4 => {
                 pos(self.dt, || "solver.dt".into())?;
                 if self.dt > self.period {
-                    return bad("solver.dt", format!("expected a step <= the period {}, got {}", self.period, self.dt));
+                    return bad("solver.dt", format!("expected a step <= the period {:?}, got {:?}", self.period, self.dt));
                 }
             }
             _ => {
                 if !(self.rtol > 0.0 && self.rtol < 1.0) {
-                    return bad("solver.rtol", format!("expected a number in (0, 1), got {}", self.rtol));
+                    return bad("solver.rtol", format!("expected a number in (0, 1), got {:?}", self.rtol));
                 }
                 pos(self.atol, || "solver.atol".into())?;
             }
         }
         for (k, v) in [("solver.cycles", self.cycles_raw), ("solver.max_cycles", self.max_cycles_raw)] {
             if !(v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 1e9) {
-                return bad(k, format!("expected a whole number of cycles, got {v}"));
+                return bad(k, format!("expected a whole number of cycles, got {v:?}"));
             }
         }
         if let Some(c) = self.cycles {
@@ -348,7 +348,7 @@ impl Params {
         }
         pos(self.steady_tol, || "solver.steady_tol".into())?;
         if !(self.warp.is_finite() && self.warp >= 0.0 && self.warp < 0.25 * self.period) {
-            return bad("solver.warp", format!("expected seconds in [0, period / 4 = {}), got {}", 0.25 * self.period, self.warp));
+            return bad("solver.warp", format!("expected seconds in [0, period / 4 = {:?}), got {:?}", 0.25 * self.period, self.warp));
         }
         if self.min_cycles == 0 || self.max_cycles < self.min_cycles {
             return bad("solver.max_cycles", format!("expected 1 <= min_cycles ({}) <= max_cycles ({})", self.min_cycles, self.max_cycles));
@@ -359,7 +359,7 @@ impl Params {
         if let Some(l) = self.locomotion {
             for (k, v) in [("locomotion.alpha", l.alpha_deg), ("locomotion.beta", l.beta_deg)] {
                 if !(v.is_finite() && v.abs() < 90.0) {
-                    return bad(k, format!("expected a wrap angle in (-90, 90) deg, got {v}"));
+                    return bad(k, format!("expected a wrap angle in (-90, 90) deg, got {v:?}"));
                 }
             }
             if let Some(len) = l.length {

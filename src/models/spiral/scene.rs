@@ -464,7 +464,7 @@ pub fn check(p: &SpiralParams, skip_nan: bool) -> Result<(), (String, String)> {
     for (i, key, fam) in [(0, "spiral.archimedes.a", 0.0), (1, "spiral.logarithmic.a", 1.0), (2, "spiral.logarithmic.b", 1.0), (3, "spiral.golden.a", 2.0)] {
         let v = p.coefficients[i];
         if used(fam) && refuse(v, v > 0.0 && v.is_finite()) {
-            return err(key, format!("expected a positive coefficient, got {v}"));
+            return err(key, format!("expected a positive coefficient, got {v:?}"));
         }
     }
     let positive = [
@@ -479,20 +479,20 @@ pub fn check(p: &SpiralParams, skip_nan: bool) -> Result<(), (String, String)> {
     ];
     for (k, v) in positive {
         if refuse(v, v > 0.0 && v.is_finite()) {
-            return err(k, format!("expected a positive number, got {v}"));
+            return err(k, format!("expected a positive number, got {v:?}"));
         }
     }
     if refuse(p.yeoh[1], p.yeoh[1].is_finite()) {
-        return err("spiral.material.c20", format!("expected a finite number, got {}", p.yeoh[1]));
+        return err("spiral.material.c20", format!("expected a finite number, got {:?}", p.yeoh[1]));
     }
     if refuse(p.pressure, p.pressure.is_finite()) {
-        return err("load.pressure", format!("expected a finite pressure, got {}", p.pressure));
+        return err("load.pressure", format!("expected a finite pressure, got {:?}", p.pressure));
     }
     if !(p.target_angle.is_nan() || p.target_angle > 0.0 && p.target_angle.is_finite()) {
-        return err("analysis.target_angle", format!("expected a positive unwinding in degrees, got {}", p.target_angle));
+        return err("analysis.target_angle", format!("expected a positive unwinding in degrees, got {:?}", p.target_angle));
     }
     if !(p.max_pressure.is_nan() || p.max_pressure > 0.0 && p.max_pressure.is_finite()) {
-        return err("analysis.max_pressure", format!("expected a positive pressure, got {}", p.max_pressure));
+        return err("analysis.max_pressure", format!("expected a positive pressure, got {:?}", p.max_pressure));
     }
     // The impact keys: NaN stands for "not given" where a default or no use applies.
     let d = &p.dynamic;
