@@ -35,8 +35,13 @@ fn cases(n: usize, seed: u64) -> Vec<TubeCase> {
 }
 
 /// Worst relative difference of (a, lz, b, strain, expansion, psi) over the cases with
-/// values; statuses equal.
+/// values; statuses equal; the sample holds ok, limit_point and fibre_slack cases.
 fn compare(name: &str, cs: &[TubeCase], g: &[Solution], c: &[Solution], tol: f64) -> f64 {
+    compare_statuses(name, cs, g, c, tol, &["Ok", "LimitPoint", "FibreSlack"])
+}
+
+/// [`compare`] with the statuses the sample must hold.
+fn compare_statuses(name: &str, cs: &[TubeCase], g: &[Solution], c: &[Solution], tol: f64, must: &[&str]) -> f64 {
     assert_eq!(g.len(), c.len());
     let mut worst: f64 = 0.0;
     let mut counts = std::collections::BTreeMap::new();
@@ -58,8 +63,8 @@ fn compare(name: &str, cs: &[TubeCase], g: &[Solution], c: &[Solution], tol: f64
     }
     eprintln!("{name}: {} cases {counts:?}, worst relative difference {worst:e}", cs.len());
     // The box must exercise every status a case can end with.
-    for s in ["Ok", "LimitPoint", "FibreSlack"] {
-        assert!(counts.get(s).copied().unwrap_or(0) > 0, "{name}: no {s} case in the sample: {counts:?}");
+    for s in must {
+        assert!(counts.get(*s).copied().unwrap_or(0) > 0, "{name}: no {s} case in the sample: {counts:?}");
     }
     worst
 }
@@ -91,6 +96,171 @@ fn the_f32_cpu_reference_is_within_1e_4_of_f64() {
     let a: Vec<Solution> = cs.iter().map(|c| equations::solve::<f32>(&c.tube, c.p)).collect();
     let b: Vec<Solution> = cs.iter().map(|c| equations::solve::<f64>(&c.tube, c.p)).collect();
     compare("f32 CPU against f64 CPU", &cs, &a, &b, 1e-4);
+}
+
+// ---- Thick walls (issue 34, item 6) and near-hoop helices (item 7).
+
+/// Seed 002's silicone (C20 / C10 = 0.18) at 60 kPa, nondimensional (A = 1, C10 = 1).
+const SEED_P: f64 = 0.06 / 0.11;
+
+fn nd_tube(outer: f64, winding: Winding) -> Tube {
+    Tube { inner: 1.0, outer, yeoh: [1.0, 0.02 / 0.11, 0.0], winding }
+}
+
+fn nd_case(tube: Tube, p: f64) -> TubeCase {
+    TubeCase { tube, p, a0: 6.5, b0: 6.5 * tube.outer, length: 100.0, pitch: f64::NAN, gap_ratio: f64::NAN, quadrature: equations::QUADRATURE }
+}
+
+/// Thick walls of every winding: wall / bore 47, 155 and 1540 (B / A 48, 156, 1541).
+fn thick_cases() -> Vec<TubeCase> {
+    let alpha = 81f64.to_radians();
+    let mut out = vec![];
+    for ratio in [47.0, 155.0, 1540.0] {
+        for w in [Winding::Helix { alpha, hand: 1.0 }, Winding::Helix { alpha: 60f64.to_radians(), hand: -1.0 }, Winding::Hoop, Winding::Bare, Winding::Balanced { alpha: 75f64.to_radians() }] {
+            for p in [SEED_P, 0.1 * SEED_P] {
+                out.push(nd_case(nd_tube(1.0 + ratio, w), p));
+            }
+        }
+    }
+    out
+}
+
+/// The relative difference the comparisons use: against the value or, where smaller, the
+/// load's strain scale max(|P| / C10, 1e-3).
+fn rel(x: f64, y: f64, scale: f64) -> f64 {
+    if x == y {
+        0.0
+    } else {
+        (x - y).abs() / y.abs().max(scale).max(f64::MIN_POSITIVE)
+    }
+}
+
+#[test]
+fn thick_walls_match_a_converged_reference_in_f64() {
+    // The reference: the same potential on 64 panels of 32 points in equal steps of ln R
+    // (converged: 128 panels change nothing beyond 1e-13). The default rule (12 points on
+    // panels of ratio <= 3) promises 1e-10; before issue 34 the 12 points lay linearly on
+    // [A, B] and wall / bore 47 was 3 % off, 155 39 %.
+    let mut worst: f64 = 0.0;
+    for c in thick_cases() {
+        let t = &c.tube;
+        let reference = equations::solve_rule::<f64>(t, c.p, &equations::WallRule::with_panels(t.inner, t.outer, 32, 64));
+        let finer = equations::solve_rule::<f64>(t, c.p, &equations::WallRule::with_panels(t.inner, t.outer, 32, 128));
+        let got = equations::solve::<f64>(t, c.p);
+        // The reference's 32 points promise 1e-12, below the rounding share of B / A = 1541
+        // (2.6e-11): it may say inaccurate, and carries its values either way.
+        assert!(matches!(reference.status, Status::Ok | Status::Inaccurate), "{t:?} P {}: {reference:?}", c.p);
+        assert_eq!(got.status, Status::Ok, "{t:?} P {}: {got:?}", c.p);
+        // b - B relative to B times the load's strain scale (its rounding is u B).
+        let scale = (c.p / t.yeoh[0]).max(1e-3);
+        for (x, y, z, f) in [(got.strain, reference.strain, finer.strain, scale), (got.a, reference.a, finer.a, 0.0), (got.b, reference.b, finer.b, 0.0), (got.expansion, reference.expansion, finer.expansion, scale * t.outer), (got.psi, reference.psi, finer.psi, scale)] {
+            assert!(rel(y, z, f) < 1e-13, "{t:?} P {}: the reference is not converged: {y} vs {z}", c.p);
+            let d = rel(x, y, f);
+            assert!(d < 1e-10, "{t:?} P {}: {x} against the reference {y} (rel {d:e})", c.p);
+            worst = worst.max(d);
+        }
+        assert!(got.quadrature_error <= 1e-10, "{t:?}: estimate {}", got.quadrature_error);
+    }
+    eprintln!("thick walls, 12 points per panel against the converged reference: worst {worst:e}");
+}
+
+#[test]
+fn a_wall_rule_too_coarse_for_the_wall_ends_inaccurate_not_ok() {
+    // The rule issue 34 found (12 points linearly over [A, B], one panel) on the thick walls:
+    // wrong by percent, and the check says so; its estimate is at least half the strain's
+    // error (it also measures the radii, which move more).
+    for c in thick_cases() {
+        let t = &c.tube;
+        let reference = equations::solve_rule::<f64>(t, c.p, &equations::WallRule::with_panels(t.inner, t.outer, 32, 64));
+        for f32_ in [false, true] {
+            let coarse = equations::WallRule::with_panels(t.inner, t.outer, 12, 1);
+            let got = if f32_ { equations::solve_rule::<f32>(t, c.p, &coarse) } else { equations::solve_rule::<f64>(t, c.p, &coarse) };
+            assert_ne!(got.status, Status::Ok, "{t:?} P {} f32 {f32_}: {got:?} against {reference:?}", c.p);
+            if got.status == Status::Inaccurate && !f32_ {
+                let scale = (c.p / t.yeoh[0]).max(1e-3);
+                let err = rel(got.strain, reference.strain, scale);
+                eprintln!("B/A {} {:?} P {}: one linear panel: error {err:e}, estimate {:e}", t.outer, t.winding, c.p, got.quadrature_error);
+                assert!(got.quadrature_error > 1e-10 && (err > 0.05 || got.quadrature_error > 0.5 * err), "{t:?}: error {err:e}, estimate {:e}", got.quadrature_error);
+            }
+        }
+    }
+}
+
+#[test]
+fn thick_walls_in_f32_are_right_or_not_ok() {
+    // f32 against the converged f64 reference: every ok row within the f32 promise (1e-4,
+    // relative to the value or the load's strain scale); wall / bore 47 stays ok, 1540 does
+    // not (the bore is f32's rounding of lz times (B / A)^2).
+    for c in thick_cases() {
+        let t = &c.tube;
+        let reference = equations::solve_rule::<f64>(t, c.p, &equations::WallRule::with_panels(t.inner, t.outer, 32, 64));
+        let got = equations::solve::<f32>(t, c.p);
+        eprintln!("f32 B/A {} {:?} P {}: {:?} strain {} against {} (estimate {:e})", t.outer, t.winding, c.p, got.status, got.strain, reference.strain, got.quadrature_error);
+        if t.outer > 1000.0 {
+            assert_eq!(got.status, Status::Inaccurate, "{t:?} P {}: {got:?}", c.p);
+        }
+        if t.outer < 100.0 {
+            assert_eq!(got.status, Status::Ok, "{t:?} P {}: {got:?}", c.p);
+        }
+        if got.status == Status::Ok {
+            let scale = (c.p / t.yeoh[0]).max(1e-3);
+            for (x, y, f) in [(got.strain, reference.strain, scale), (got.a, reference.a, 0.0), (got.b, reference.b, 0.0), (got.expansion, reference.expansion, scale * t.outer), (got.psi, reference.psi, scale)] {
+                assert!(rel(x, y, f) < 1e-4, "{t:?} P {}: f32 {x} against {y}", c.p);
+            }
+        }
+    }
+}
+
+/// Winding angles (deg from the cross-section plane) down to the hoop limit.
+const TINY_ANGLES: [f64; 9] = [1e-7, 1e-6, 1e-5, 3e-5, 1e-4, 1e-3, 1e-2, 0.03, 0.1];
+
+#[test]
+fn near_hoop_helices_tend_smoothly_to_hoop_winding_in_f64_and_f32() {
+    // Seed 002's circle (A = 6.5, t = 5 mm) at 60 kPa: the helix at a winding angle theta
+    // against hoop winding (theta = 0), which it must approach smoothly (the difference is
+    // O(theta^2): measured below); before issue 34, f32 gave 5.74 and 4.27 mm against
+    // 7.87 mm near 0.01 deg and -2.8e-4 mm at 3e-5 deg, and f64 ended no_solution from 1e-7
+    // to 3e-5 deg.
+    let outer = 11.5 / 6.5;
+    let hoop = equations::solve::<f64>(&nd_tube(outer, Winding::Hoop), SEED_P);
+    assert_eq!(hoop.status, Status::Ok);
+    for hand in [1.0, -1.0] {
+        for theta in TINY_ANGLES {
+            let t = nd_tube(outer, Winding::Helix { alpha: (90.0 - theta).to_radians(), hand });
+            let c = theta.to_radians();
+            let s64 = equations::solve::<f64>(&t, SEED_P);
+            let s32 = equations::solve::<f32>(&t, SEED_P);
+            eprintln!("theta {theta:e} deg: f64 {:?} strain {:e} (hoop {:e}), psi {:e}; f32 {:?} strain {:e}", s64.status, s64.strain, hoop.strain, s64.psi, s32.status, s32.strain);
+            assert_eq!((s64.status, s32.status), (Status::Ok, Status::Ok), "theta {theta} deg: {s64:?} {s32:?}");
+            // f64: within 1e-12 of hoop winding plus the O(theta^2) departure.
+            let d = rel(s64.strain, hoop.strain, 0.0);
+            assert!(d <= 1e-12 + 10.0 * c * c, "theta {theta} deg: f64 strain {} against hoop {} (rel {d:e})", s64.strain, hoop.strain);
+            assert!((s64.b - hoop.b).abs() <= 1e-12 + 10.0 * c * c && (s64.a - hoop.a).abs() <= 1e-12 + 10.0 * c * c, "theta {theta} deg: {s64:?} against {hoop:?}");
+            // The twist vanishes with the angle, with the hand's sign.
+            assert!(s64.psi * hand < 0.0 && s64.psi.abs() <= 10.0 * c, "theta {theta} deg: psi {}", s64.psi);
+            // f32: within its promise (1e-4) of the f64 values.
+            for (x, y, f) in [(s32.strain, s64.strain, SEED_P), (s32.a, s64.a, 0.0), (s32.b, s64.b, 0.0), (s32.expansion, s64.expansion, SEED_P), (s32.psi, s64.psi, SEED_P)] {
+                assert!(rel(x, y, f) < 1e-4, "theta {theta} deg: f32 {x} against f64 {y}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_kernels_match_the_cpu_on_thick_walls_and_near_hoop_helices() {
+    let Some(ctx) = gpu_context() else { return };
+    let mut cs = thick_cases();
+    for theta in TINY_ANGLES {
+        for outer in [11.5 / 6.5, 3.0] {
+            cs.push(nd_case(nd_tube(outer, Winding::Helix { alpha: (90.0 - theta).to_radians(), hand: 1.0 }), SEED_P));
+        }
+    }
+    let refs: Vec<&TubeCase> = cs.iter().collect();
+    for (f64_, tol) in [(true, 1e-10), (false, 1e-4)] {
+        let g = gpu::evaluate(&ctx, &refs, f64_, &|_| {}).unwrap();
+        let c: Vec<Solution> = cs.iter().map(|c| if f64_ { equations::solve::<f64>(&c.tube, c.p) } else { equations::solve::<f32>(&c.tube, c.p) }).collect();
+        compare_statuses(if f64_ { "thick and near-hoop, f64" } else { "thick and near-hoop, f32" }, &cs, &g, &c, tol, &["Ok"]);
+    }
 }
 
 // ---- Through the command line.

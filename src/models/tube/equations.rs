@@ -102,6 +102,11 @@ pub enum Status {
     /// The equilibrium holds the fibre in compression (its multiplier is negative): a real
     /// fibre would go slack, and this taut-fibre model does not apply.
     FibreSlack = 3,
+    /// Converged, but the wall quadrature's error estimate at the solution (the rule against
+    /// the same rule on panels split in two, [`quadrature_error`]) exceeds the accuracy the
+    /// preset promises ([`quadrature_tolerance`]): the numbers are not given. (Code 5: 4 is the
+    /// model's `invalid`.)
+    Inaccurate = 5,
 }
 
 impl Status {
@@ -111,6 +116,7 @@ impl Status {
             0 => Status::Ok,
             2 => Status::LimitPoint,
             3 => Status::FibreSlack,
+            5 => Status::Inaccurate,
             _ => Status::NoSolution,
         }
     }
@@ -133,16 +139,114 @@ pub struct Solution {
     pub expansion: f64,
     /// Newton iterations over the whole continuation.
     pub iterations: u32,
-    /// Largest |dPi/dx_k| at the solution in units of C10 A^2 (Pi per 2 pi L; x = a / A, lz).
+    /// Largest |dPi/dx_k| at the solution in units of C10 A^2 (Pi per 2 pi L; x = a / A, lz;
+    /// a helix's x = (w, lz), [`Potential`]).
     pub residual: f64,
+    /// The error estimate of the wall quadrature ([`quadrature_error`], with the radii's
+    /// share) and of f32's rounding on thick walls ([`ROUNDING_WALL_FACTOR`]); 0 at rest, NaN
+    /// without a converged solution.
+    pub quadrature_error: f64,
     /// Status.
     pub status: Status,
 }
 
-/// Gauss-Legendre points over the wall by default (the `balanced` accuracy preset; `fast`
-/// takes 8, `precise` 16). Measured on seed 002's winding scene against 24 points: 8 points
-/// 5.4e-10 relative in the elongation, 10 points 1.5e-12, 12 points 7.6e-15 (rounding).
+/// Gauss-Legendre points per panel of the wall by default (the `balanced` accuracy preset;
+/// `fast` takes 8, `precise` 16). Measured on seed 002's winding scene against 24 points: 8
+/// points 5.4e-10 relative in the elongation, 10 points 1.5e-12, 12 points 7.6e-15 (rounding).
 pub const QUADRATURE: usize = 12;
+/// Largest ratio of outer to inner radius of one panel of the wall rule. With s = R^2,
+/// r^2 = s / lz + (a^2 - A^2 / lz), so I1 - 3 is a function of 1 / s (the bore's inflation,
+/// decaying as 1 / R^2 into the wall) plus the twist's r^2 psi^2, a polynomial in s: the
+/// integrand W R has its nearest singularities at R = 0 and r = 0, both at or inside the
+/// bore. On a panel [R0, rho R0] the Gauss-Legendre error of such terms depends on rho only
+/// (scale invariance; for R = 0 it falls as (rho_B)^-2n, rho_B = m + sqrt(m^2 - 1),
+/// m = (rho + 1) / (rho - 1): rho = 3 gives 3.7^-24 = 2e-14 with 12 points, and one panel
+/// over B / A = 155 gives 1.17^-24 = 0.02). So a wall of any thickness is split into equal
+/// steps of ln R (panels of one ratio rho <= PANEL_RATIO, a rule in ln R) and keeps the
+/// error the box B / A <= 3 was measured with; walls with B / A <= 3 keep one panel, the
+/// rule they always had.
+pub const PANEL_RATIO: f64 = 3.0;
+/// Most panels of the wall rule (B / A up to 3^16 = 4.3e7 at the ratio PANEL_RATIO; thicker
+/// walls take wider panels and the error check decides).
+pub const MAX_PANELS: usize = 16;
+/// Relative error each rule promises (`--accuracy` fast 8, balanced 12, precise 16 points
+/// per panel; tests/tube.rs holds them on the random box against 32 points), and what rules
+/// of fewer points are taken to promise.
+pub const QUADRATURE_BOUNDS: [(usize, f64); 4] = [(16, 1e-12), (12, 1e-10), (8, 1e-6), (1, 1e-3)];
+/// The quadrature check's tolerance is at least this many unit roundoffs (the error estimate
+/// is a difference of two gradients and carries their rounding noise).
+pub const QUADRATURE_TOL_ULPS: f64 = 1e3;
+/// f32's share of the error estimate of a thick wall: ROUNDING_WALL_FACTOR u (B^2 - A^2) /
+/// A^2. Newton resolves the axial strain e to about the gradient's rounding floor, absolute,
+/// and the bore moves by (B^2 - A^2) de / (2 a): measured in f32 on B / A = 1541 (a helix at
+/// 9 deg, 60 kPa), the bore was 6.3e-4 off, 4e-3 u (B / A)^2; the factor takes 25 times
+/// that. In f32 walls with B / A above about 100 are `inaccurate`, in f64 above 3,000.
+pub const ROUNDING_WALL_FACTOR: f64 = 0.1;
+/// The quadrature check measures the unknowns relative to themselves or, where smaller, to
+/// the load's strain scale max(|P| / C10, QUADRATURE_FLOOR) (their rounding noise is absolute).
+pub const QUADRATURE_FLOOR: f64 = 1e-3;
+
+/// The wall's quadrature: `panels` panels [A rho^k, A rho^(k+1)] (k = 0..panels), each with
+/// the `n`-point Gauss-Legendre rule: node R = A rho^k (mid + half x_i) and weight
+/// R A rho^k half w_i for the integrand W(R) (the R dR of integral W R dR), with
+/// mid = (1 + rho) / 2 and half = (rho - 1) / 2 (a panel in units of its inner radius).
+/// Written once here: the CPU's potential and the kernel's record read the same numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallRule {
+    /// Gauss-Legendre points per panel.
+    pub n: usize,
+    /// Number of panels.
+    pub panels: usize,
+    /// Ratio rho of each panel's outer to inner radius, (B / A)^(1 / panels).
+    pub ratio: f64,
+    /// (1 + rho) / 2.
+    pub mid: f64,
+    /// (rho - 1) / 2.
+    pub half: f64,
+}
+
+impl WallRule {
+    /// The rule of `n` points per panel on `panels` equal steps of ln R over [A, B].
+    pub fn with_panels(inner: f64, outer: f64, n: usize, panels: usize) -> WallRule {
+        let panels = panels.max(1);
+        let ratio = if panels == 1 { outer / inner } else { (outer / inner).powf(1.0 / panels as f64) };
+        WallRule { n: n.clamp(1, MAX_QUADRATURE), panels, ratio, mid: (1.0 + ratio) / 2.0, half: (ratio - 1.0) / 2.0 }
+    }
+    /// The rule a wall gets: the fewest panels of ratio <= [`PANEL_RATIO`] (at most
+    /// [`MAX_PANELS`]).
+    pub fn of(inner: f64, outer: f64, n: usize) -> WallRule {
+        let k = ((outer / inner).ln() / PANEL_RATIO.ln() * (1.0 - 1e-12)).ceil();
+        let panels = if k.is_finite() { (k as usize).clamp(1, MAX_PANELS) } else { 1 };
+        WallRule::with_panels(inner, outer, n, panels)
+    }
+    /// The check's rule: every panel split in two at its geometric mean.
+    pub fn check(&self, inner: f64, outer: f64) -> WallRule {
+        WallRule::with_panels(inner, outer, self.n, 2 * self.panels)
+    }
+    /// The nodes (R_j, R_j w_j) in f64, as the kernel forms them: lo = A, then lo *= rho.
+    pub fn nodes(&self, inner: f64) -> Vec<(f64, f64)> {
+        let (x, w) = rule(self.n);
+        let mut out = Vec::with_capacity(self.n * self.panels);
+        let mut lo = inner;
+        for _ in 0..self.panels {
+            let half = lo * self.half;
+            for i in 0..self.n {
+                let r = lo * self.mid + half * x[i];
+                out.push((r, r * half * w[i]));
+            }
+            lo *= self.ratio;
+        }
+        out
+    }
+}
+
+/// The relative error a rule of `n` points per panel promises ([`QUADRATURE_BOUNDS`]), and
+/// the check's tolerance in a precision of unit roundoff `u`: the larger of that and
+/// [`QUADRATURE_TOL_ULPS`] u.
+pub fn quadrature_tolerance(n: usize, u: f64) -> f64 {
+    let bound = QUADRATURE_BOUNDS.iter().find(|(k, _)| n >= *k).map(|b| b.1).unwrap_or(1e-3);
+    bound.max(QUADRATURE_TOL_ULPS * u)
+}
 /// Newton iterations per continuation step before the step is refused.
 pub const NEWTON_MAX: u32 = 16;
 /// Halvings of a refused Newton step (backtracking into the domain).
@@ -180,6 +284,9 @@ pub fn mode(w: &Winding) -> u32 {
 struct Energy<T> {
     e: Dual2<T>,
     v: Dual2<T>,
+    /// a^2 - A^2 and b^2 - B^2 (for the error estimate of the radii).
+    d0: Dual2<T>,
+    db2: Dual2<T>,
 }
 
 impl<T: Real> Energy<T> {
@@ -190,19 +297,38 @@ impl<T: Real> Energy<T> {
 
 /// The tube's potential with its exact derivatives in the unknowns, for one scalar type.
 ///
-/// The unknowns are displacements, x = (u, e) with a = A + u and lz = 1 + e (bare, helix) or
-/// x = (e) (hoop, balanced), and every strain measure is formed from them without
-/// subtracting numbers near 1 (which would cost f32 its accuracy at the seed's 5 % strains):
+/// The unknowns are displacements, x = (u, e) with a = A + u and lz = 1 + e (bare),
+/// x = (w, e) (helix: w below) or x = (e) (hoop, balanced), and every strain measure is formed
+/// from them without subtracting numbers near 1 (which would cost f32 its accuracy at the
+/// seed's 5 % strains):
 ///
 /// ```text
-/// d0 = a^2 - A^2 = u (2 A + u)                           bare, helix
+/// d0 = a^2 - A^2 = u (2 A + u)                           bare
+///    = (B^2 - A^2) e / (1 + e) + (b^2 - B^2)             helix
 ///    = (B^2 - A^2) e / (1 + e)                            hoop (b = B)
 ///    = (B^2 - A^2) e / (1 + e) - B^2 cot^2(alpha) e (2 + e)   balanced
 /// d(R) = r^2 - R^2 = d0 - (R^2 - A^2) e / (1 + e),        b^2 - B^2 = d(B)
 /// I1 - 3 = d / R^2 + e (2 + e) - (R^2 e (2 + e) + lz^2 d) / (r^2 lz^2) + r^2 psi^2
-/// helix: psi = -(cos^2(alpha) e (2 + e) + sin^2(alpha) (b^2 - B^2) / B^2)
-///              / ((sqrt(q) + (b / B) sin(alpha)) b cos(alpha)),   q = 1 - lz^2 cos^2(alpha)
 /// ```
+///
+/// The helix: with X = b / B and Y = b psi (the fibre's hoop and shear stretches on the
+/// outer surface), the constraint (X s + Y c)^2 + (lz c)^2 = 1 (c, s = cos, sin alpha) is the
+/// line X s + Y c = sqrt(q), q = 1 - lz^2 c^2, in the (X, Y) plane for each lz; the unknown
+/// w is the distance along it from its point nearest the rest state (unit direction
+/// (-c, s)), so that
+///
+/// ```text
+/// X - 1 = -s c^2 k - c w,   Y = -c^3 k + s w,   k = e (2 + e) / (sqrt(q) + s)
+///       (sqrt(q) - s = -c^2 k: no cancellation),   b^2 - B^2 = B^2 (X - 1) (2 + X - 1),
+/// ```
+///
+/// a rotation of (X, Y): the Hessian's conditioning does not depend on alpha. (The earlier
+/// unknowns (u, e) with psi = (sqrt(q) - X s) / (b c) made the twist's term of order
+/// (b - B)^2 / c^2: near hoop winding, c < 1e-4, f32 lost every digit and f64 failed to
+/// converge below c = 1e-6; at c = 0 this form is hoop winding with a free twist, which
+/// equilibrates at psi = 0, the smooth limit.) Mode 4 (internal) is the helix off its
+/// constraint: x = (nu, e) with w fixed and (X, Y) moved by nu (s, c), the constraint's unit
+/// normal, for the fibre's multiplier.
 #[derive(Clone)]
 struct Potential<T> {
     /// A, A^2, B^2, B^2 - A^2.
@@ -215,22 +341,16 @@ struct Potential<T> {
     /// cos and sin of the fibre's angle from the axis.
     c: T,
     s: T,
-    /// (R_i, R_i w_i) of the quadrature, the first `n` used.
-    nodes: [(T, T); MAX_QUADRATURE],
-    n: usize,
+    /// Mode 4: the helix's w.
+    w_fixed: T,
+    /// (R_j, R_j w_j) of the wall rule ([`WallRule::nodes`]).
+    nodes: Vec<(T, T)>,
 }
 
 impl<T: Real> Potential<T> {
-    fn new(tube: &Tube, n: usize) -> Self {
-        let n = n.clamp(1, MAX_QUADRATURE);
-        let (x, w) = rule(n);
+    fn new(tube: &Tube, rule: &WallRule) -> Self {
         let (a0, b0) = (tube.inner, tube.outer);
-        let (mid, half) = ((a0 + b0) / 2.0, (b0 - a0) / 2.0);
-        let mut nodes = [(T::zero(), T::zero()); MAX_QUADRATURE];
-        for (i, node) in nodes.iter_mut().take(n).enumerate() {
-            let r = mid + half * x[i];
-            *node = (T::c(r), T::c(r * half * w[i]));
-        }
+        let nodes = rule.nodes(a0).into_iter().map(|(r, w)| (T::c(r), T::c(w))).collect();
         let alpha = tube.winding.alpha();
         Potential {
             a0: T::c(a0),
@@ -241,14 +361,20 @@ impl<T: Real> Potential<T> {
             mode: mode(&tube.winding),
             c: T::c(alpha.cos()),
             s: T::c(alpha.sin()),
+            w_fixed: T::zero(),
             nodes,
-            n,
         }
     }
 
-    /// Number of unknowns: 2 for a bare tube or a helix (u, e), 1 for hoop and balanced (e).
+    /// The same tube on another rule.
+    fn with_rule(&self, tube: &Tube, rule: &WallRule) -> Self {
+        Potential { nodes: rule.nodes(tube.inner).into_iter().map(|(r, w)| (T::c(r), T::c(w))).collect(), ..self.clone() }
+    }
+
+    /// Number of unknowns: 2 for a bare tube or a helix (u or w, e), 1 for hoop and balanced
+    /// (e).
     fn unknowns(&self) -> usize {
-        if self.mode <= 1 {
+        if self.mode <= 1 || self.mode == 4 {
             2
         } else {
             1
@@ -256,7 +382,7 @@ impl<T: Real> Potential<T> {
     }
 
     /// The energy at the unknowns `x` (None where the deformed state is not real: lz <= 0,
-    /// a^2 <= 0, a fibre stretched at zero twist, a square root of a negative number).
+    /// a^2 <= 0, b <= 0, a fibre stretched at zero twist, a square root of a negative number).
     fn eval(&self, x: [T; 2]) -> Option<Energy<T>> {
         let zero = T::zero();
         let one = Dual2::c(T::one());
@@ -271,10 +397,29 @@ impl<T: Real> Potential<T> {
         let e2 = e * (e + Dual2::c(T::c(2.0)));
         let e1 = e * inv_lz;
         let cc = self.c * self.c;
+        let mut psi2 = Dual2::c(zero);
         let d0 = match self.mode {
-            0 | 1 => {
+            0 => {
                 let u = Dual2::var(x[0], 0);
                 u * (u + Dual2::c(self.a0 + self.a0))
+            }
+            1 | 4 => {
+                let q = one - (lz * lz).scale(cc);
+                if q.v <= zero {
+                    return None;
+                }
+                let k = e2 * (q.sqrt() + Dual2::c(self.s)).recip();
+                let (w, nu) = if self.mode == 1 { (Dual2::var(x[0], 0), Dual2::c(zero)) } else { (Dual2::c(self.w_fixed), Dual2::var(x[0], 0)) };
+                let dx = nu.scale(self.s) - k.scale(self.s * cc) - w.scale(self.c);
+                let y = nu.scale(self.c) - k.scale(cc * self.c) + w.scale(self.s);
+                let x_ = one + dx;
+                if x_.v <= zero {
+                    return None;
+                }
+                // psi^2 = Y^2 / b^2 = Y^2 / (B^2 X^2).
+                let yx = y * x_.recip();
+                psi2 = (yx * yx).scale(T::one() / self.b02);
+                (dx * (dx + Dual2::c(T::c(2.0)))).scale(self.b02) + e1.scale(self.wall)
             }
             2 => e1.scale(self.wall),
             _ => {
@@ -289,27 +434,12 @@ impl<T: Real> Potential<T> {
         if a2.v <= zero {
             return None;
         }
-        let db2 = d0 - e1.scale(self.wall);
-        let psi2 = if self.mode == 1 {
-            let q = one - (lz * lz).scale(cc);
-            let b2 = db2 + Dual2::c(self.b02);
-            if q.v <= zero || b2.v <= zero {
-                return None;
-            }
-            let b = b2.sqrt();
-            let inv_b0 = T::one() / self.b02.sqrt();
-            let num = e2.scale(cc) + db2.scale(self.s * self.s / self.b02);
-            let den = (q.sqrt() + b.scale(self.s * inv_b0)) * b.scale(self.c);
-            let psi = num / den;
-            psi * psi
-        } else {
-            Dual2::c(zero)
-        };
+        let helix = self.mode == 1 || self.mode == 4;
         let [k1, k2, k3] = self.yeoh;
         // (R^2 e2 + lz^2 d) / (r^2 lz^2) = (R^2 e2 / lz^2 + d) / r^2.
         let e2_lz2 = e2 * (lz * lz).recip();
         let mut en = Dual2::c(zero);
-        for &(rr, rw) in &self.nodes[..self.n] {
+        for &(rr, rw) in &self.nodes {
             let rr2 = rr * rr;
             let d = d0 - e1.scale(rr2 - self.a02);
             let r2 = d + Dual2::c(rr2);
@@ -317,33 +447,26 @@ impl<T: Real> Potential<T> {
                 return None;
             }
             let mut j = d.scale(T::one() / rr2) + e2 - (e2_lz2.scale(rr2) + d) * r2.recip();
-            if self.mode == 1 {
+            if helix {
                 j = j + r2 * psi2;
             }
             let w = j * (Dual2::c(k1) + j * (Dual2::c(k2) + j.scale(k3)));
             en = en + w.scale(rw);
         }
-        Some(Energy { e: en, v: (a2 * lz).scale(T::c(0.5)) })
+        Some(Energy { e: en, v: (a2 * lz).scale(T::c(0.5)), d0, db2: d0 - e1.scale(self.wall) })
     }
+}
 
-    /// integral_A^B W'(I1) r^2 R dR at a solution (the twist's generalised stiffness of a
-    /// helix: dPi/dpsi = 2 psi times this), from d0 = a^2 - A^2, e = lz - 1 and psi^2.
-    fn twist_stiffness(&self, d0: T, e: T, psi2: T) -> T {
-        let [k1, k2, k3] = self.yeoh;
-        let lz = T::one() + e;
-        let e2 = e * (e + T::c(2.0));
-        let e1 = e / lz;
-        let mut sum = T::zero();
-        for &(rr, rw) in &self.nodes[..self.n] {
-            let rr2 = rr * rr;
-            let d = d0 - e1 * (rr2 - self.a02);
-            let r2 = d + rr2;
-            let j = d / rr2 + e2 - (e2 * rr2 + lz * lz * d) / (r2 * lz * lz) + r2 * psi2;
-            let dw = k1 + j * (T::c(2.0) * k2 + T::c(3.0) * k3 * j);
-            sum += dw * r2 * rw;
-        }
-        sum
-    }
+/// The helix's deformed state from (w, e): X - 1 = b / B - 1, Y = b psi and b^2 - B^2
+/// ([`Potential`]'s formulas, without derivatives).
+fn helix_state<T: Real>(pot: &Potential<T>, w: T, e: T) -> (T, T, T, T) {
+    let lz = T::one() + e;
+    let cc = pot.c * pot.c;
+    let q = (T::one() - lz * lz * cc).sqrt();
+    let k = e * (e + T::c(2.0)) / (q + pot.s);
+    let dx = -(pot.s * cc) * k - pot.c * w;
+    let y = -(cc * pot.c) * k + pot.s * w;
+    (dx, y, pot.b02 * dx * (dx + T::c(2.0)), q)
 }
 
 /// The smallest eigenvalue of the Hessian (m unknowns).
@@ -373,9 +496,9 @@ fn newton_step<T: Real>(g: [T; 2], h: [T; 3], m: usize) -> Option<[T; 2]> {
 }
 
 /// |dPi/da| A and |dPi/dlz| against C10 A^2 (Pi per 2 pi L).
-fn residual_of<T: Real>(g: [T; 2], m: usize, tube: &Tube) -> f64 {
+fn residual_of<T: Real>(g: [T; 2], m: usize, tube: &Tube, u_scale: f64) -> f64 {
     let unit = (tube.yeoh[0] * tube.inner * tube.inner).abs().max(f64::MIN_POSITIVE);
-    let r = if m == 2 { (g[0].f64().abs() * tube.inner).max(g[1].f64().abs()) } else { g[0].f64().abs() };
+    let r = if m == 2 { (g[0].f64().abs() * u_scale).max(g[1].f64().abs()) } else { g[0].f64().abs() };
     r / unit
 }
 
@@ -456,42 +579,75 @@ fn newton<T: Real>(pot: &Potential<T>, mut x: [T; 2], p: T) -> (Option<Converged
 /// When the steps shrink below [`MIN_STEP`] (or [`MAX_ATTEMPTS`] run out) the status is
 /// `LimitPoint` if the Hessian's smallest eigenvalue has fallen below [`LIMIT_EIGEN_RATIO`]
 /// of its value at rest (the path is at a pressure maximum), else `NoSolution`. A converged
-/// equilibrium whose fibre multiplier is negative is `FibreSlack`:
+/// equilibrium whose quadrature error estimate exceeds its tolerance is `Inaccurate`
+/// ([`quadrature_error`]); one whose fibre multiplier is negative is `FibreSlack`:
 ///
 /// ```text
-/// helix:     mu = -dPi/dpsi / dg/dpsi = -psi+ J / (sqrt(1 - lz^2 cos^2 alpha) b cos alpha),
-///            J = integral W'(I1) r^2 R dR, psi+ the twist of a right-handed fibre;
+/// helix:     mu = -dPi/dnu / dg/dnu = -dPi/dnu / (2 sqrt(1 - lz^2 cos^2 alpha)),
+///            nu along the unit normal (sin alpha, cos alpha) of the constraint's line in
+///            (X, Y) = (b / B, b psi), g = (X sin alpha + Y cos alpha)^2 + lz^2 cos^2 alpha - 1;
 /// hoop:      mu = -(dPi/da)_bare / (2 a)             (g = b^2 - B^2);
 /// balanced:  mu = -(dPi/da)_bare B^2 / (2 a sin^2 alpha)  (g = (b/B)^2 sin^2 alpha + lz^2 cos^2 alpha - 1),
 /// ```
 ///
-/// with (dPi/da)_bare the derivative of the fibre-less potential at the solution; slack when
+/// with (dPi/da)_bare the derivative of the fibre-less potential at the solution and dPi/dnu
+/// that of the potential freed of its constraint (the helix's normal derivative is bounded at
+/// every alpha; the earlier -dPi/dpsi / dg/dpsi divided by cos alpha); slack when
 /// mu < -TOL_ULPS u (1 + |p| / C10).
 pub fn solve<T: Real>(tube: &Tube, p: f64) -> Solution {
     solve_with::<T>(tube, p, QUADRATURE)
 }
 
-/// [`solve`] with `n` Gauss-Legendre points over the wall.
+/// [`solve`] with `n` Gauss-Legendre points per panel of the wall ([`WallRule::of`]).
 pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
-    let pot = Potential::<T>::new(tube, n);
+    solve_rule::<T>(tube, p, &WallRule::of(tube.inner, tube.outer, n))
+}
+
+/// The quadrature check of a converged solution x of a [`Potential`] on `rule`: the
+/// correction dx = -H^-1 (grad e_check(x) - grad e(x)) that the check's rule (every panel
+/// split in two, [`WallRule::check`]) would make (one Newton step; H the Hessian of Pi at x),
+/// in the largest |dx_k| / max(|x_k|, f), f = max(|P| / C10, [`QUADRATURE_FLOOR`]) the load's
+/// strain scale (u in units of A): the relative error of the unknowns the rule leaves, as
+/// tests/tube.rs's comparisons measure it; [`solve_rule`] adds the radii's share,
+/// |grad(a^2 - A^2) . dx| / (2 a^2) and the same for b (relative: the bore of a thick wall
+/// with an outer fibre moves by (B^2 - A^2) de / (2 a), so its rounding in f32 shows here
+/// as well: the estimate's dx carries the two gradients' rounding noise, which is the
+/// solution's). The check's rule is far more accurate than the
+/// rule (the error of a panel falls as rho^-2n with its ratio), so this is the rule's own
+/// error, not a bound on it.
+pub fn quadrature_error(x: [f64; 2], dx: [f64; 2], m: usize, u_scale: f64, p: f64, c10: f64) -> f64 {
+    let f = (p.abs() / c10).max(QUADRATURE_FLOOR);
+    let r0 = dx[0].abs() / ((x[0] / u_scale).abs().max(f) * u_scale);
+    if m == 2 {
+        r0.max(dx[1].abs() / x[1].abs().max(f))
+    } else {
+        r0
+    }
+}
+
+/// [`solve`] on a given wall rule.
+pub fn solve_rule<T: Real>(tube: &Tube, p: f64, rule: &WallRule) -> Solution {
+    let pot = Potential::<T>::new(tube, rule);
     let m = pot.unknowns();
     let zero = T::zero();
     let pt = T::c(p);
     let tol = T::c(TOL_ULPS * T::UNIT_ROUNDOFF);
     let mut x = [zero, zero];
     let mut iterations = 0u32;
-    let fail = |status, iterations| Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, strain: f64::NAN, expansion: f64::NAN, iterations, residual: f64::NAN, status };
+    // x[0]'s unit: u in A (bare), w dimensionless (helix).
+    let u_scale = if pot.mode == 0 { tube.inner } else { 1.0 };
+    let fail = |status, iterations| Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, strain: f64::NAN, expansion: f64::NAN, iterations, residual: f64::NAN, quadrature_error: f64::NAN, status };
     let Some(mut en) = pot.eval(x) else { return fail(Status::NoSolution, 0) };
     if p == 0.0 {
         // No load: the reference state, exactly.
         let (a, b) = (tube.inner, tube.outer);
-        return Solution { a, lz: 1.0, b, psi: 0.0, strain: 0.0, expansion: 0.0, iterations: 0, residual: residual_of(en.e.g, m, tube), status: Status::Ok };
+        return Solution { a, lz: 1.0, b, psi: 0.0, strain: 0.0, expansion: 0.0, iterations: 0, residual: residual_of(en.e.g, m, tube, u_scale), quadrature_error: 0.0, status: Status::Ok };
     }
     let eig0 = min_eigen(en.e.h, m);
     if eig0 <= zero || eig0.is_nan() {
         return fail(Status::NoSolution, 0);
     }
-    let inv_a0 = T::one() / pot.a0;
+    let inv_u = T::one() / T::c(u_scale);
     let (mut s, mut h) = (zero, T::one());
     let mut attempts = 0;
     while s < T::one() && attempts < MAX_ATTEMPTS && h >= T::c(MIN_STEP) {
@@ -506,8 +662,8 @@ pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
         iterations += it;
         let accepted = got.filter(|(y, ey)| {
             let stable = min_eigen(ey.pi(s1 * pt).h, m) > zero;
-            // In the max norm of (u / A, e): the corrector's move against the predictor's.
-            let norm = |d: [T; 2]| if m == 2 { (d[0] * inv_a0).abs().max(d[1].abs()) } else { d[0].abs() };
+            // In the max norm of (u / A or w, e): the corrector's move against the predictor's.
+            let norm = |d: [T; 2]| if m == 2 { (d[0] * inv_u).abs().max(d[1].abs()) } else { d[0].abs() };
             let close = norm([y[0] - pred[0], y[1] - pred[1]]) <= T::c(CORRECTOR_RATIO) * norm([dp * tangent[0], dp * tangent[1]]) + tol;
             stable && close
         });
@@ -526,56 +682,89 @@ pub fn solve_with<T: Real>(tube: &Tube, p: f64, n: usize) -> Solution {
         let status = if eig < T::c(LIMIT_EIGEN_RATIO) * eig0 { Status::LimitPoint } else { Status::NoSolution };
         return fail(status, iterations);
     }
-    let residual = residual_of(en.pi(pt).g, m, tube);
+    let fp = en.pi(pt);
+    let residual = residual_of(fp.g, m, tube, u_scale);
+    // The quadrature check: one Newton correction towards the check rule's solution.
+    let check = pot.with_rule(tube, &rule.check(tube.inner, tube.outer));
+    let quad = match check.eval(x).and_then(|ec| newton_step([ec.e.g[0] - en.e.g[0], ec.e.g[1] - en.e.g[1]], fp.h, m)) {
+        Some(dx) => {
+            // The radii's share: d(a^2 - A^2) = grad d0 . dx, da / a = that / (2 a^2).
+            let rad = |d: &Dual2<T>, r2: T| ((d.g[0] * dx[0] + d.g[1] * dx[1]) / (T::c(2.0) * r2)).f64().abs();
+            let radii = rad(&en.d0, en.d0.v + pot.a02).max(rad(&en.db2, en.db2.v + pot.b02));
+            quadrature_error([x[0].f64(), x[1].f64()], [dx[0].f64(), dx[1].f64()], m, u_scale, p, tube.yeoh[0]).max(radii)
+        }
+        None => f64::INFINITY,
+    }
+    .max(ROUNDING_WALL_FACTOR * T::UNIT_ROUNDOFF * (tube.outer * tube.outer - tube.inner * tube.inner) / (tube.inner * tube.inner));
     // The deformed state from the unknowns, without cancellation.
     let e = if m == 2 { x[1] } else { x[0] };
     let lz = T::one() + e;
     let e1 = e / lz;
     let e2 = e * (e + T::c(2.0));
     let cc = pot.c * pot.c;
-    let d0 = match pot.mode {
-        0 | 1 => x[0] * (x[0] + pot.a0 + pot.a0),
-        2 => pot.wall * e1,
-        _ => pot.wall * e1 - pot.b02 * cc / (pot.s * pot.s) * e2,
-    };
-    let db2 = d0 - pot.wall * e1;
     let b0 = pot.b02.sqrt();
-    let b = (pot.b02 + db2).sqrt();
-    let a = (pot.a02 + d0).sqrt();
-    // Twist of a right-handed fibre, and the fibre's multiplier.
-    let (psi_plus, mu) = match pot.mode {
-        0 => (zero, zero),
+    let (d0, b, expansion, psi_plus, mu) = match pot.mode {
         1 => {
-            let q = (T::one() - lz * lz * cc).sqrt();
-            let psi = -(cc * e2 + pot.s * pot.s * db2 / pot.b02) / ((q + b * pot.s / b0) * b * pot.c);
-            let j = pot.twist_stiffness(d0, e, psi * psi);
-            (psi, -psi * j / (q * b * pot.c))
+            let (dx, y, db2, q) = helix_state(&pot, x[0], e);
+            let b = b0 * (T::one() + dx);
+            // The fibre's multiplier from the derivative along the constraint's normal.
+            let normal = Potential::<T> { mode: 4, w_fixed: x[0], ..pot.clone() };
+            let dn = normal.eval([zero, e]).map(|en| en.pi(pt).g[0]).unwrap_or(T::nan());
+            (db2 + pot.wall * e1, b, b0 * dx, y / b, -dn / (T::c(2.0) * q))
         }
         _ => {
-            let bare = Potential::<T> { mode: 0, ..pot.clone() };
-            // u = a - A = d0 / (a + A).
-            let u = d0 / (a + pot.a0);
-            let da = bare.eval([u, e]).map(|en| en.pi(pt).g[0]).unwrap_or(T::nan());
-            let mu = if pot.mode == 2 { -da / (T::c(2.0) * a) } else { -da * pot.b02 / (T::c(2.0) * a * pot.s * pot.s) };
-            (zero, mu)
+            let d0 = match pot.mode {
+                0 => x[0] * (x[0] + pot.a0 + pot.a0),
+                2 => pot.wall * e1,
+                _ => pot.wall * e1 - pot.b02 * cc / (pot.s * pot.s) * e2,
+            };
+            let db2 = d0 - pot.wall * e1;
+            let b = (pot.b02 + db2).sqrt();
+            (d0, b, db2 / (b + b0), zero, zero)
         }
+    };
+    let a = (pot.a02 + d0).sqrt();
+    let mu = if pot.mode >= 2 {
+        let bare = Potential::<T> { mode: 0, ..pot.clone() };
+        // u = a - A = d0 / (a + A).
+        let u = d0 / (a + pot.a0);
+        let da = bare.eval([u, e]).map(|en| en.pi(pt).g[0]).unwrap_or(T::nan());
+        if pot.mode == 2 {
+            -da / (T::c(2.0) * a)
+        } else {
+            -da * pot.b02 / (T::c(2.0) * a * pot.s * pot.s)
+        }
+    } else {
+        mu
     };
     let hand = tube.winding.hand();
     let slack_tol = tol * (T::one() + pt.abs() / T::c(tube.yeoh[0]));
     let status = if !mu.is_finite() {
         Status::NoSolution
+    } else if !(quad <= quadrature_tolerance(rule.n, T::UNIT_ROUNDOFF)) {
+        Status::Inaccurate
     } else if mu < -slack_tol {
         Status::FibreSlack
     } else {
         Status::Ok
     };
-    Solution { a: a.f64(), lz: lz.f64(), b: b.f64(), psi: hand * psi_plus.f64(), strain: e.f64(), expansion: (db2 / (b + b0)).f64(), iterations, residual, status }
+    Solution { a: a.f64(), lz: lz.f64(), b: b.f64(), psi: hand * psi_plus.f64(), strain: e.f64(), expansion: expansion.f64(), iterations, residual, quadrature_error: quad, status }
 }
 
 /// Pi / (2 pi L) at (a, lz) in f64, without derivatives (for checks).
 pub fn potential(tube: &Tube, p: f64, a: f64, lz: f64) -> Option<f64> {
-    let pot = Potential::<f64>::new(tube, QUADRATURE);
-    let x = if pot.unknowns() == 2 { [a - tube.inner, lz - 1.0] } else { [lz - 1.0, 0.0] };
+    let pot = Potential::<f64>::new(tube, &WallRule::of(tube.inner, tube.outer, QUADRATURE));
+    let x = match pot.mode {
+        0 => [a - tube.inner, lz - 1.0],
+        1 => {
+            // w = (-c, s) . ((X, Y) - (X, Y)(w = 0)), Y from the constraint.
+            let (x0, y0, _, q) = helix_state(&pot, 0.0, lz - 1.0);
+            let xx = (a * a + (tube.outer * tube.outer - tube.inner * tube.inner) / lz).sqrt() / tube.outer;
+            let y = (q - xx * pot.s) / pot.c;
+            [-pot.c * (xx - 1.0 - x0) + pot.s * (y - y0), lz - 1.0]
+        }
+        _ => [lz - 1.0, 0.0],
+    };
     pot.eval(x).map(|d| d.pi(p).v)
 }
 
@@ -585,7 +774,7 @@ pub fn potential(tube: &Tube, p: f64, a: f64, lz: f64) -> Option<f64> {
 /// The path passes a pressure maximum as an arc-length continuation does (a increases
 /// monotonically through the fold of a bare tube); used to check the limit-point status.
 pub fn bare_loading_curve(tube: &Tube, a_values: &[f64]) -> Vec<(f64, f64, f64)> {
-    let pot = Potential::<f64>::new(&Tube { winding: Winding::Bare, ..*tube }, QUADRATURE);
+    let pot = Potential::<f64>::new(&Tube { winding: Winding::Bare, ..*tube }, &WallRule::of(tube.inner, tube.outer, QUADRATURE));
     let mut lz = 1.0;
     let mut out = vec![];
     for &a in a_values {
@@ -706,7 +895,7 @@ mod tests {
             let t = tube(w);
             let p = 0.06;
             let s = solve::<f64>(&t, p);
-            let pot = Potential::<f64>::new(&t, QUADRATURE);
+            let pot = Potential::<f64>::new(&t, &WallRule::of(t.inner, t.outer, QUADRATURE));
             let d = |lz: f64| pot.eval([lz - 1.0, 0.0]).unwrap().pi(p).g[0];
             let (mut lo, mut hi) = (0.999, 1.5);
             assert!(d(lo) < 0.0 && d(hi) > 0.0);

@@ -14,10 +14,11 @@ pub const TUBE_WGSL: &str = include_str!("../../../shaders/tube/tube.wgsl");
 const MAX_DISPATCH: usize = 65_535 * 64;
 
 /// One nondimensional case: B^2, B^2 - A^2, A^2, Yeoh k1..k3, mode, cos and sin of the fibre
-/// angle from the axis, P / C10, the wall's midpoint and half-width, A.
+/// angle from the axis, P / C10, the wall rule (panels, ratio, mid, half:
+/// [`equations::WallRule`]) and its check rule's (ratio, mid, half; twice the panels), A.
 pub fn record_layout() -> Layout {
     let mut l = Layout::new("REC");
-    for f in ["b02", "wall", "a02", "k1", "k2", "k3", "mode", "c", "s", "p", "mid", "half", "inner"] {
+    for f in ["b02", "wall", "a02", "k1", "k2", "k3", "mode", "c", "s", "p", "panels", "ratio", "mid", "half", "check_ratio", "check_mid", "check_half", "inner"] {
         l = l.field(f, 1);
     }
     l
@@ -26,7 +27,7 @@ pub fn record_layout() -> Layout {
 /// Per-case output.
 pub fn output_layout() -> Layout {
     let mut l = Layout::new("OUT");
-    for f in ["status", "a", "lz", "b", "psi", "strain", "expansion", "residual", "iterations"] {
+    for f in ["status", "a", "lz", "b", "psi", "strain", "expansion", "residual", "quadrature_error", "iterations"] {
         l = l.field(f, 1);
     }
     l
@@ -44,6 +45,9 @@ pub fn kernel(f64_: bool, n: usize) -> Kernel {
         .real("LIMIT_EIGEN_RATIO", equations::LIMIT_EIGEN_RATIO)
         .real("TOL_ULPS", equations::TOL_ULPS)
         .real("STEP_FLOOR", equations::STEP_FLOOR)
+        .real("QUAD_TOL", equations::quadrature_tolerance(n, crate::gpu::unit_roundoff(f64_)))
+        .real("QUAD_FLOOR", equations::QUADRATURE_FLOOR)
+        .real("ROUNDING_WALL_FACTOR", equations::ROUNDING_WALL_FACTOR)
         .layout(&record_layout())
         .layout(&output_layout());
     Kernel::new("tube", &p, &[TUBE_WGSL])
@@ -54,7 +58,10 @@ pub fn record(c: &TubeCase, out: &mut Vec<f64>) {
     let t = &c.tube;
     let alpha = t.winding.alpha();
     let (a0, b0) = (t.inner, t.outer);
-    out.extend([b0 * b0, b0 * b0 - a0 * a0, a0 * a0, t.yeoh[0], t.yeoh[1], t.yeoh[2], mode(&t.winding) as f64, alpha.cos(), alpha.sin(), c.p, (a0 + b0) / 2.0, (b0 - a0) / 2.0, a0]);
+    let r = equations::WallRule::of(a0, b0, c.quadrature);
+    let k = r.check(a0, b0);
+    out.extend([b0 * b0, b0 * b0 - a0 * a0, a0 * a0, t.yeoh[0], t.yeoh[1], t.yeoh[2], mode(&t.winding) as f64, alpha.cos(), alpha.sin(), c.p]);
+    out.extend([r.panels as f64, r.ratio, r.mid, r.half, k.ratio, k.mid, k.half, a0]);
 }
 
 /// The Gauss-Legendre nodes then weights of `n` points.
@@ -90,7 +97,7 @@ pub fn evaluate(ctx: &GpuContext, cases: &[&TubeCase], f64_: bool, progress: &(d
             let status = Status::from_code(o[ol.at("status")] as u32);
             let hand = c.tube.winding.hand();
             let iterations = o[ol.at("iterations")] as u32;
-            out.push(if matches!(status, Status::Ok | Status::FibreSlack) {
+            out.push(if matches!(status, Status::Ok | Status::FibreSlack | Status::Inaccurate) {
                 Solution {
                     a: o[ol.at("a")],
                     lz: o[ol.at("lz")],
@@ -100,10 +107,11 @@ pub fn evaluate(ctx: &GpuContext, cases: &[&TubeCase], f64_: bool, progress: &(d
                     expansion: o[ol.at("expansion")],
                     iterations,
                     residual: o[ol.at("residual")],
+                    quadrature_error: o[ol.at("quadrature_error")],
                     status,
                 }
             } else {
-                Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, strain: f64::NAN, expansion: f64::NAN, iterations, residual: f64::NAN, status }
+                Solution { a: f64::NAN, lz: f64::NAN, b: f64::NAN, psi: f64::NAN, strain: f64::NAN, expansion: f64::NAN, iterations, residual: f64::NAN, quadrature_error: f64::NAN, status }
             });
         }
         progress((i * chunk + part.len()).min(cases.len()));

@@ -134,7 +134,13 @@ impl CaseOutcome for TubeOutcome {
         self.status
     }
     fn message(&self) -> &str {
-        ""
+        match self.status {
+            1 => "the pressure continuation stopped short of the pressure (Newton failed away from a limit point)",
+            2 => "the loading path from rest passes a pressure maximum below the pressure (limit point)",
+            3 => "the equilibrium would compress the fibre (slack: the taut-fibre model does not apply)",
+            5 => "the wall quadrature's error estimate exceeds the accuracy preset's bound (equations::quadrature_error; a thicker wall than the rule resolves)",
+            _ => "",
+        }
     }
     fn add_note(&mut self, _note: &str) {}
 }
@@ -190,7 +196,7 @@ impl TubeModel {
 
 impl Model for TubeModel {
     const NAME: &'static str = "tube";
-    const STATUSES: &'static [&'static str] = &["ok", "no_solution", "limit_point", "fibre_slack", "invalid"];
+    const STATUSES: &'static [&'static str] = &["ok", "no_solution", "limit_point", "fibre_slack", "invalid", "inaccurate"];
     const MAX_CASES: u64 = MAX_TUBE_CASES;
     type Key = TubeKey;
     type Params = TubeParams;
