@@ -70,7 +70,7 @@ pub struct TubeCase {
     pub pitch: f64,
     /// (pitch - fibre diameter) / wall (NaN: no fibre).
     pub gap_ratio: f64,
-    /// Gauss-Legendre points over the wall.
+    /// Gauss-Legendre points per panel of the wall (equations::WallRule).
     pub quadrature: usize,
 }
 
@@ -150,7 +150,8 @@ impl CaseOutcome for TubeOutcome {
 pub struct TubeModel {
     /// The parsed scene.
     pub scene: TubeScene,
-    /// Gauss-Legendre points over the wall (`--accuracy`: fast 8, balanced 12, precise 16).
+    /// Gauss-Legendre points per panel of the wall (`--accuracy`: fast 8, balanced 12, precise
+    /// 16; panels: equations::WallRule).
     pub quadrature: usize,
 }
 
