@@ -70,7 +70,7 @@ pub struct TubeCase {
     pub pitch: f64,
     /// (pitch - fibre diameter) / wall (NaN: no fibre).
     pub gap_ratio: f64,
-    /// Gauss-Legendre points over the wall.
+    /// Gauss-Legendre points per panel of the wall (equations::WallRule).
     pub quadrature: usize,
 }
 
@@ -134,7 +134,13 @@ impl CaseOutcome for TubeOutcome {
         self.status
     }
     fn message(&self) -> &str {
-        ""
+        match self.status {
+            1 => "the pressure continuation stopped short of the pressure (Newton failed away from a limit point)",
+            2 => "the loading path from rest passes a pressure maximum below the pressure (limit point)",
+            3 => "the equilibrium would compress the fibre (slack: the taut-fibre model does not apply)",
+            5 => "the wall quadrature's error estimate exceeds the accuracy preset's bound (equations::quadrature_error; a thicker wall than the rule resolves)",
+            _ => "",
+        }
     }
     fn add_note(&mut self, _note: &str) {}
 }
@@ -144,7 +150,8 @@ impl CaseOutcome for TubeOutcome {
 pub struct TubeModel {
     /// The parsed scene.
     pub scene: TubeScene,
-    /// Gauss-Legendre points over the wall (`--accuracy`: fast 8, balanced 12, precise 16).
+    /// Gauss-Legendre points per panel of the wall (`--accuracy`: fast 8, balanced 12, precise
+    /// 16; panels: equations::WallRule).
     pub quadrature: usize,
 }
 
@@ -190,7 +197,7 @@ impl TubeModel {
 
 impl Model for TubeModel {
     const NAME: &'static str = "tube";
-    const STATUSES: &'static [&'static str] = &["ok", "no_solution", "limit_point", "fibre_slack", "invalid"];
+    const STATUSES: &'static [&'static str] = &["ok", "no_solution", "limit_point", "fibre_slack", "invalid", "inaccurate"];
     const MAX_CASES: u64 = MAX_TUBE_CASES;
     type Key = TubeKey;
     type Params = TubeParams;
