@@ -468,3 +468,197 @@ fn seed001_study_design_file_to_desirability_optimum() {
     assert!(cs_opt > 40.0 && cs_opt < 88.0 && f(cs_opt) < fhi && g(cs_opt) < ghi, "no clipping at the optimum");
     assert!((o.actual[1] - cs_opt).abs() < 1e-4, "CS = {} vs analytic {cs_opt}", o.actual[1]);
 }
+
+// ---- issue 34: hostile inputs ----
+
+fn rsm_cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(common::bin()).arg("rsm").args(args).output().unwrap()
+}
+
+/// The design workflow of docs/RSM.md: `softsweep design` (a face-centred CCD in wall and a
+/// log-coded k), the user types the as-built wall of the first run over the nominal one and
+/// adds the FEM's y = 10 wall + 3 ln k. Returns the results CSV.
+fn edited_ccd(dir: &Path) -> PathBuf {
+    let toml = dir.join("d.toml");
+    std::fs::write(&toml, "[sweep]\ndesign = \"central-composite\"\nalpha = \"face\"\n[[sweep.factors]]\nkey = \"wall\"\nlow = 4.0\nhigh = 6.0\n[[sweep.factors]]\nkey = \"k\"\nlow = 0.01\nhigh = 1.0\nlog = true\n").unwrap();
+    let o = std::process::Command::new(common::bin()).arg("design").arg(&toml).arg("--out").arg(dir.join("design.csv")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("design.json").exists(), "the coding sidecar");
+    let mut rd = csv::Reader::from_path(dir.join("design.csv")).unwrap();
+    let head: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let c = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let mut out = format!("{},y\n", head.join(","));
+    for (i, r) in rd.records().enumerate() {
+        let mut r: Vec<String> = r.unwrap().iter().map(String::from).collect();
+        if i == 0 {
+            r[c("wall")] = "4.1".into();
+        }
+        let (wall, k): (f64, f64) = (r[c("wall")].parse().unwrap(), r[c("k")].parse().unwrap());
+        out += &format!("{},{}\n", r.join(","), 10.0 * wall + 3.0 * k.ln());
+    }
+    write_csv(dir, "results.csv", &out)
+}
+
+fn actual(a: &softsweep::studies::rsm::analysis::Analysis, term: &str) -> f64 {
+    a.actual.iter().find(|c| c.term == term).unwrap_or_else(|| panic!("no term {term} in {:?}", a.actual.iter().map(|c| &c.term).collect::<Vec<_>>())).estimate
+}
+
+#[test]
+fn edited_factor_values_are_fitted_with_the_design_coding() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = edited_ccd(dir.path());
+    // The sidecar gives k's log coding; the edited wall = 4.1 is fitted, not x_wall = -1.
+    let s = study(&request(results.clone(), &["y"], ModelChoice::Order(Order::Linear), &["wall", "k"], dir.path().join("o1"))).unwrap();
+    assert!(s.data.factors[1].log && s.data.factors[1].coding_from == "design.json", "{:?}", s.data.factors[1]);
+    let a = &s.analyses[0];
+    assert!((a.statistics["r2"] - 1.0).abs() < 1e-12, "R^2 {}", a.statistics["r2"]);
+    assert!((actual(a, "wall") - 10.0).abs() < 1e-9, "wall {}", actual(a, "wall"));
+    assert!((actual(a, "ln(k)") - 3.0).abs() < 1e-9, "ln k {}", actual(a, "ln(k)"));
+    assert!(actual(a, "1").abs() < 1e-9);
+    // Without the sidecar, the coding is stated on the command line ...
+    std::fs::remove_file(dir.path().join("design.json")).unwrap();
+    for spec in ["k=0.01..1:log", "k:log"] {
+        let s = study(&request(results.clone(), &["y"], ModelChoice::Order(Order::Linear), &["wall", spec], dir.path().join("o2"))).unwrap();
+        let a = &s.analyses[0];
+        assert!((actual(a, "wall") - 10.0).abs() < 1e-9 && (actual(a, "ln(k)") - 3.0).abs() < 1e-9, "{spec}: {:?}", a.actual);
+    }
+    // ... and the optimum of a curved response lies where the fit in ln k puts it: y = -(ln k
+    // - ln 0.0442)^2 is maximal at k = 0.0442.
+    let mut t = std::fs::read_to_string(&results).unwrap();
+    let head: Vec<String> = t.lines().next().unwrap().split(',').map(String::from).collect();
+    let kc = head.iter().position(|h| h == "k").unwrap();
+    t = t.lines().enumerate().map(|(i, l)| if i == 0 { format!("{l},z\n") } else { let k: f64 = l.split(',').nth(kc).unwrap().parse().unwrap(); format!("{l},{}\n", -(k.ln() - 0.0442f64.ln()).powi(2)) }).collect();
+    let curved = write_csv(dir.path(), "curved.csv", &t);
+    let mut r = request(curved, &["z"], ModelChoice::Order(Order::Quadratic), &["wall", "k=0.01..1:log"], dir.path().join("o3"));
+    r.goals = vec![GoalArg::Maximize("z".into())];
+    let o = study(&r).unwrap().optimum.unwrap();
+    assert!((o.actual[1] - 0.0442).abs() < 1e-4, "k at the optimum {}", o.actual[1]);
+    // Stated linear, the fit differs: the coding is part of the model.
+    let s = study(&request(results, &["y"], ModelChoice::Order(Order::Linear), &["wall", "k:linear"], dir.path().join("o4"))).unwrap();
+    assert!(s.analyses[0].statistics["r2"] < 0.99);
+}
+
+#[test]
+fn a_run_folder_uses_its_coded_column_only_where_it_agrees() {
+    // A run folder's summary.json defines the coding and results.csv has x_wall; the user
+    // edited row 2's wall to an as-built 4.37 (x_wall still says -1).
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    std::fs::write(run.join("summary.json"), r#"{"design": {"kind": "full-factorial", "factors": [{"key": "wall", "low": 4.0, "high": 6.0, "log": false, "unit": "mm"}]}}"#).unwrap();
+    // x_wall is exact; wall is rounded for display (5.33 for x = 1/3).
+    let rows = [(-1.0, "4"), (-1.0, "4.37"), (1.0 / 3.0, "5.33"), (1.0, "6"), (0.0, "5")];
+    let mut t = "case,x_wall,replicates,status,wall,y\n".to_string();
+    for (i, (x, w)) in rows.iter().enumerate() {
+        let wall: f64 = if *w == "5.33" { 5.0 + 1.0 / 3.0 } else { w.parse().unwrap() };
+        t += &format!("{i},{x},1,ok,{w},{}\n", 2.0 * wall);
+    }
+    std::fs::write(run.join("results.csv"), t).unwrap();
+    let s = study(&request(run.clone(), &["y"], ModelChoice::Order(Order::Linear), &[], dir.path().join("o"))).unwrap();
+    assert_eq!(s.data.x.iter().map(|p| p[0]).collect::<Vec<_>>()[2], 1.0 / 3.0, "the exact coded value where the display rounds");
+    assert!((s.data.x[1][0] - (2.0 * (4.37 - 4.0) / 2.0 - 1.0)).abs() < 1e-15, "the edited value: {}", s.data.x[1][0]);
+    assert_eq!(s.data.edited.get("wall"), Some(&1));
+    assert!((actual(&s.analyses[0], "wall") - 2.0).abs() < 1e-9);
+    assert!((s.analyses[0].statistics["r2"] - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn hostile_factor_cells_are_data_errors_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for (cell, want) in [("NaN", "expected a finite number"), ("inf", "expected a finite number"), ("1e309", "expected a finite number"), ("-1e309", "expected a finite number"), ("x", "expected a number")] {
+        let p = write_csv(dir.path(), "h.csv", &format!("a,y\n1,1\n2,3\n{cell},2\n4,5\n"));
+        let o = rsm_cli(&[p.to_str().unwrap(), "--factors", "a", "--response", "y", "--out", dir.path().join("o").to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cell}: {err}");
+        assert!(err.contains("h.csv:4:") && err.contains(want) && err.contains(&format!("`{cell}`")) && !err.contains("panicked"), "{cell}: {err}");
+    }
+    // Factor values near the top of floating point: fitted or refused, never a panic.
+    for vals in [["1e307", "1.2e307", "1.5e307", "1.7e307"], ["-1.7e308", "-1e308", "1e308", "1.7e308"]] {
+        let p = write_csv(dir.path(), "big.csv", &format!("a,y\n{},1\n{},3\n{},2\n{},5\n", vals[0], vals[1], vals[2], vals[3]));
+        let o = rsm_cli(&[p.to_str().unwrap(), "--factors", "a", "--response", "y", "--out", dir.path().join("o").to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(matches!(o.status.code(), Some(0) | Some(2)) && !err.contains("panicked"), "{vals:?}: {err}");
+    }
+    // Line numbers are the file's: a quoted cell over two lines, CRLF and CR-only line ends.
+    for (name, nl) in [("lf.csv", "\n"), ("crlf.csv", "\r\n"), ("cr.csv", "\r")] {
+        let text = ["a,y,note", "1,1,\"two\nlines\"", "2,3,x", "z,2,x", "4,5,x", ""].join(nl);
+        let p = write_csv(dir.path(), name, &text);
+        let o = rsm_cli(&[p.to_str().unwrap(), "--factors", "a", "--response", "y"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!("{name}:5:")), "{name}: {err}");
+    }
+}
+
+#[test]
+fn degree_is_bounded_and_needs_distinct_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_csv(dir.path(), "d.csv", "a,y\n1,1\n2,3\n3,2\n4,5\n4,6\n");
+    for d in ["18446744073709551615", "1000000000", "100000", "11", "0"] {
+        let o = rsm_cli(&[p.to_str().unwrap(), "--factors", "a", "--response", "y", "--degree", d]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{d}: {err}");
+        assert!(err.contains("1..=10") && !err.contains("panicked"), "{d}: {err}");
+    }
+    // Degree 4 has 5 terms and the data 4 distinct values of a (5 rows).
+    let o = rsm_cli(&[p.to_str().unwrap(), "--factors", "a", "--response", "y", "--degree", "4", "--out", dir.path().join("o").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("4 distinct values of `a`") && err.contains("at most degree 3"), "{err}");
+    let s = study(&request(p, &["y"], ModelChoice::Poly(3), &["a"], dir.path().join("o"))).unwrap();
+    assert_eq!(s.analyses[0].fit.as_ref().unwrap().p(), 4);
+}
+
+#[test]
+fn constant_and_hugely_scaled_responses() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_csv(dir.path(), "c.csv", "a,y\n1,2\n2,2\n3,2\n4,2\n");
+    let e = study(&request(p, &["y"], ModelChoice::Auto, &["a"], dir.path().join("o"))).unwrap_err().to_string();
+    assert!(e.contains("does not vary") && e.contains("value 2"), "{e}");
+    // The same data at 1e300, 1e-300 and 1: the same R^2, F and p, finite standard errors.
+    let base = [1.0, 3.0, 2.0, 5.0, 4.5, 7.0];
+    let stats = |scale: f64| {
+        let t: String = std::iter::once("a,y\n".to_string()).chain(base.iter().enumerate().map(|(i, v)| format!("{},{:e}\n", i + 1, v * scale))).collect();
+        let p = write_csv(dir.path(), "s.csv", &t);
+        let s = study(&request(p, &["y"], ModelChoice::Order(Order::Linear), &["a"], dir.path().join("o"))).unwrap();
+        let a = &s.analyses[0];
+        let f = a.fit.as_ref().unwrap();
+        (a.statistics["r2"], a.statistics["r2_pred"], f.f_overall().0, f.p_values()[1], f.se()[1] / scale, a.suggested)
+    };
+    let want = stats(1.0);
+    assert!(want.0 > 0.8 && want.0 < 1.0);
+    for scale in [1e300, 1e-300, 1e200] {
+        let got = stats(scale);
+        for (g, w) in [(got.0, want.0), (got.1, want.1), (got.2, want.2), (got.3, want.3), (got.4, want.4)] {
+            assert!(g.is_finite() && rel(g, w) < 1e-12, "scale {scale}: {g} vs {w}");
+        }
+        assert_eq!(got.5, want.5, "scale {scale}");
+    }
+}
+
+#[test]
+fn contradictory_goals_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_csv(dir.path(), "d.csv", "a,y\n1,1\n2,3\n3,2\n4,5\n");
+    for goals in [vec![GoalArg::Maximize("y".into()), GoalArg::Minimize("y".into())], vec![GoalArg::Maximize("y".into()), GoalArg::Target("y".into(), 2.0)]] {
+        let mut r = request(p.clone(), &[], ModelChoice::Auto, &["a"], dir.path().join("o"));
+        r.goals = goals;
+        let e = study(&r).unwrap_err().to_string();
+        assert!(e.contains("two goals for the response `y`"), "{e}");
+    }
+    let f = dir.path().join("g.toml");
+    std::fs::write(&f, "[[goal]]\nresponse = \"y\"\ngoal = \"maximize\"\n[[goal]]\nresponse = \"y\"\ngoal = \"minimize\"\n").unwrap();
+    let mut r = request(p, &[], ModelChoice::Auto, &["a"], dir.path().join("o"));
+    r.desirability = Some(f);
+    let e = study(&r).unwrap_err().to_string();
+    assert!(e.contains("g.toml") && e.contains("goal[2].response"), "{e}");
+}
+
+#[test]
+fn sobol_resamples_are_bounded() {
+    for r in ["1000000000", "100001", "1"] {
+        let o = std::process::Command::new(common::bin()).args(["sobol", "nowhere", "--response", "y", "--resamples", r]).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{r}: {err}");
+        assert!(err.contains("2..=100000"), "{r}: {err}");
+    }
+}

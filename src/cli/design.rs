@@ -17,7 +17,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<(), Error> {
     let d = plan::load(&a.file)?;
     let out = a.out.clone().unwrap_or_else(|| a.file.with_file_name("design.csv"));
-    plan::write(&out, &d)?;
+    let side = plan::write(&out, &d)?;
     let reps: u32 = d.replicates.iter().map(|r| r - 1).sum();
     println!(
         "softsweep design: {} ({} factors): {} runs, {} distinct points{} -> {}",
@@ -28,5 +28,9 @@ pub fn run(a: Args) -> Result<(), Error> {
         if reps > 0 { format!(" ({reps} replicate rows, counted in `replicates`)") } else { String::new() },
         out.display()
     );
+    println!("  factor coding (read by `softsweep rsm` for a CSV in this folder) -> {}", side.display());
+    if let Some(n) = d.info["note"].as_str() {
+        println!("  note: {n}");
+    }
     Ok(())
 }

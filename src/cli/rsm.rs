@@ -17,11 +17,16 @@ pub struct Args {
     /// Model: auto (the sequential table's suggestion), linear, 2fi, quadratic or cubic.
     #[arg(long, default_value = "auto")]
     model: String,
-    /// A polynomial of this degree in the one factor (seed 002's regressions); replaces --model.
-    #[arg(long)]
+    /// A polynomial of this degree (1 to 10) in the one factor (seed 002's regressions);
+    /// replaces --model. It needs more distinct factor values than the degree.
+    #[arg(long, value_parser = degree)]
     degree: Option<usize>,
-    /// Factor columns, comma-separated (default: the design's factors).
-    #[arg(long, value_delimiter = ',')]
+    /// Factor columns, comma-separated (default: the design's factors), each NAME, NAME:log,
+    /// NAME=LOW..HIGH or NAME=LOW..HIGH:log: the values at coded -1 and +1 (Design-Expert's
+    /// low and high actual values) and the coding, in X (`:linear`, the default) or in ln X
+    /// (`:log`). Without a range the coding is the design's (summary.json, or the
+    /// `softsweep design` sidecar beside the CSV), else the column's smallest to largest value.
+    #[arg(long, value_delimiter = ',', value_name = "NAME[=LOW..HIGH][:log]")]
     factors: Vec<String>,
     /// Maximise this response (repeatable; with several goals, their overall desirability).
     #[arg(long, value_name = "COLUMN")]
@@ -48,10 +53,20 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
+/// Highest `--degree`: a one-factor polynomial of higher degree is ill-conditioned in coded
+/// units and beyond what response-surface practice fits (Design-Expert stops at 6).
+pub const MAX_DEGREE: usize = 10;
+
+fn degree(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<u128>() {
+        Ok(d) if (1..=MAX_DEGREE as u128).contains(&d) => Ok(d as usize),
+        _ => Err(format!("expected a whole number in 1..={MAX_DEGREE}, got `{s}`")),
+    }
+}
+
 /// Run the command.
 pub fn run(a: Args) -> Result<(), Error> {
     let model = match a.degree {
-        Some(0) => return Err(Error::Override { arg: "--degree 0".into(), message: "expected a degree of at least 1".into() }),
         Some(d) => ModelChoice::Poly(d),
         None if a.model == "auto" => ModelChoice::Auto,
         None => ModelChoice::Order(Order::parse(&a.model).filter(|o| *o != Order::Mean).ok_or_else(|| Error::Override {
@@ -68,7 +83,14 @@ pub fn run(a: Args) -> Result<(), Error> {
     let out = a.out.clone().unwrap_or_else(|| if a.source.is_dir() { a.source.join("rsm") } else { a.source.parent().unwrap_or(std::path::Path::new(".")).join("rsm") });
     let req = Request { source: a.source.clone(), responses: a.responses.clone(), model, factors: a.factors.clone(), goals, desirability: a.desirability.clone(), accept_status: a.keep_status.clone(), seed: a.seed, out: out.clone() };
     let s = study(&req)?;
-    println!("softsweep rsm: {} rows, factors {}", s.data.rows.len(), s.data.factors.iter().map(|f| format!("{} = {}", f.label, f.name)).collect::<Vec<_>>().join(", "));
+    println!(
+        "softsweep rsm: {} rows, factors {}",
+        s.data.rows.len(),
+        s.data.factors.iter().map(|f| format!("{} = {} ({}{}..{}, from {})", f.label, f.name, if f.log { "ln " } else { "" }, g(f.low), g(f.high), f.coding_from)).collect::<Vec<_>>().join(", ")
+    );
+    for (f, n) in &s.data.edited {
+        println!("  note: {n} rows of `{f}` differ from their coded column x_{f}: their (edited) `{f}` values are fitted");
+    }
     for an in &s.analyses {
         let st = |k: &str| an.statistics.get(k).copied().unwrap_or(f64::NAN);
         println!(

@@ -4,10 +4,11 @@
 //! FILE.csv --factors ...`.
 
 use crate::error::{Error, SceneError};
-use crate::output::atomic::write_atomic;
+use crate::output::atomic::{write_atomic, write_json_atomic};
 use crate::output::fmt_f64;
 use crate::scene::{expand, Design, SweepSpec};
-use std::path::Path;
+use crate::studies::rsm::data::SIDECAR_FORMAT;
+use std::path::{Path, PathBuf};
 
 /// A design file, or a whole scene (with `model`) whose other sections are the model's.
 #[derive(serde::Deserialize)]
@@ -47,10 +48,25 @@ pub fn load(path: &Path) -> Result<Design<usize>, Error> {
     space.design.ok_or_else(|| inv("sweep.design".into(), "expected a design (full-factorial, box-behnken, central-composite, latin-hypercube or sobol)".into()))
 }
 
+/// The sidecar of a design CSV: `<stem>.json` beside it (`design.json` for `design.csv`).
+pub fn sidecar_path(csv: &Path) -> PathBuf {
+    let p = csv.with_extension("json");
+    if p == csv {
+        csv.with_extension("design.json")
+    } else {
+        p
+    }
+}
+
 /// Write the design: `case` (standard order), `run_order` (with `order = "random"`),
-/// `replicates`, the coded `x_<factor>` and the actual `<factor>` columns.
-pub fn write(path: &Path, d: &Design<usize>) -> Result<(), Error> {
+/// `replicates`, the coded `x_<factor>` and the actual `<factor>` columns (quoted by the CSV
+/// writer where a key needs it); and beside it the sidecar [`sidecar_path`] (format
+/// `softsweep-design`: the kind and each factor's low, high and coding), from which
+/// `softsweep rsm FILE.csv` takes the coding (a log-coded factor stays coded in ln X).
+/// Returns the sidecar's path.
+pub fn write(path: &Path, d: &Design<usize>) -> Result<PathBuf, Error> {
     write_atomic(path, |w| {
+        let mut cw = csv::WriterBuilder::new().from_writer(w);
         let mut h = vec!["case".to_string()];
         if d.run_order.is_some() {
             h.push("run_order".into());
@@ -58,7 +74,7 @@ pub fn write(path: &Path, d: &Design<usize>) -> Result<(), Error> {
         h.push("replicates".into());
         h.extend(d.factors.iter().map(|f| format!("x_{}", f.name)));
         h.extend(d.factors.iter().map(|f| f.name.clone()));
-        writeln!(w, "{}", h.join(","))?;
+        cw.write_record(&h)?;
         for (i, p) in d.points.iter().enumerate() {
             let mut r = vec![i.to_string()];
             if let Some(o) = &d.run_order {
@@ -67,8 +83,20 @@ pub fn write(path: &Path, d: &Design<usize>) -> Result<(), Error> {
             r.push(d.replicates[i].to_string());
             r.extend(p.iter().map(|&x| fmt_f64(x)));
             r.extend(d.factors.iter().zip(p).map(|(f, &x)| fmt_f64(f.decode(x))));
-            writeln!(w, "{}", r.join(","))?;
+            cw.write_record(&r)?;
         }
-        Ok(())
-    })
+        cw.flush()
+    })?;
+    let side = sidecar_path(path);
+    let factors: Vec<serde_json::Value> = d.factors.iter().map(|f| serde_json::json!({ "key": f.name, "low": f.low, "high": f.high, "log": f.log, "coded_column": format!("x_{}", f.name) })).collect();
+    let mut design = d.info.clone();
+    design["factors"] = serde_json::json!(factors);
+    let v = serde_json::json!({
+        "format": SIDECAR_FORMAT,
+        "csv": path.file_name().map(|n| n.to_string_lossy().into_owned()),
+        "note": "written by `softsweep design`: the coding of each factor (x = -1 at low, +1 at high, in ln X where log is true), which `softsweep rsm` reads for a CSV in this folder",
+        "design": design,
+    });
+    write_json_atomic(&side, &v)?;
+    Ok(side)
 }

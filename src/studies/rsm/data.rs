@@ -1,10 +1,104 @@
 //! The data a response surface is fitted to: a run folder (results.csv and summary.json, whose
-//! `design.factors` give each factor's range and coding) or a CSV file with `--factors`
-//! (coded from each factor column's smallest and largest values).
+//! `design.factors` give each factor's range and coding) or a CSV file with `--factors`.
+//!
+//! The values fitted are always the named factor columns (the as-built values a user may
+//! have typed over a design's nominal ones). A factor's coding (low, high, X or ln X) comes
+//! from, in this order: its `--factors` spec (`NAME=LOW..HIGH:log`), the design that made the
+//! data (a run folder's summary.json, or the sidecar `softsweep design` writes beside its CSV:
+//! `<stem>.json` or `design.json` in the CSV's folder), or else the column's smallest and
+//! largest values, coded in X. A run folder's coded `x_<factor>` column is exact where the
+//! actual column is rounded for display, so it is used where it agrees with the actual value
+//! to the actual value's displayed digits; where it does not (the actual value was edited),
+//! the actual value is coded. A CSV's `x_` columns are never used.
 
 use crate::error::Error;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The `format` of the sidecar `softsweep design` writes beside its CSV.
+pub const SIDECAR_FORMAT: &str = "softsweep-design";
+
+/// A factor as `--factors` names it: `NAME`, `NAME:log`, `NAME=LOW..HIGH` or
+/// `NAME=LOW..HIGH:log` (`:linear` states linear coding).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FactorSpec {
+    /// Column.
+    pub name: String,
+    /// Values at coded -1 and +1, when given.
+    pub range: Option<(f64, f64)>,
+    /// Coded in ln X (Some(true)), in X (Some(false)), or as the design says (None).
+    pub log: Option<bool>,
+}
+
+impl FactorSpec {
+    /// Parse a spec; a string that is a column's whole name is that column.
+    pub fn parse(s: &str, columns: &[String]) -> Result<FactorSpec, String> {
+        if columns.iter().any(|c| c == s) {
+            return Ok(FactorSpec { name: s.to_string(), range: None, log: None });
+        }
+        let (rest, log) = match s.rsplit_once(':') {
+            Some((r, "log")) => (r, Some(true)),
+            Some((r, "linear" | "lin")) => (r, Some(false)),
+            Some((_, c)) => return Err(format!("expected NAME, NAME:log or NAME=LOW..HIGH[:log], got the coding `{c}` (`log` or `linear`)")),
+            None => (s, None),
+        };
+        let (name, range) = match rest.split_once('=') {
+            None => (rest, None),
+            Some((n, r)) => {
+                let (lo, hi) = r.split_once("..").ok_or_else(|| format!("expected NAME=LOW..HIGH, got `{r}` after `=`"))?;
+                let num = |t: &str| -> Result<f64, String> {
+                    let v: f64 = t.trim().parse().map_err(|_| format!("expected a number, got `{t}`"))?;
+                    if v.is_finite() {
+                        Ok(v)
+                    } else {
+                        Err(format!("expected a finite number, got `{t}`"))
+                    }
+                };
+                let (l, h) = (num(lo)?, num(hi)?);
+                if !(l < h) {
+                    return Err(format!("expected LOW < HIGH, got {lo}..{hi}"));
+                }
+                if log == Some(true) && l <= 0.0 {
+                    return Err(format!("a log-coded factor needs LOW > 0, got {lo}"));
+                }
+                (n, Some((l, h)))
+            }
+        };
+        let name = name.trim();
+        if name.is_empty() {
+            return Err("expected a column name before `=` or `:`".into());
+        }
+        Ok(FactorSpec { name: name.to_string(), range, log })
+    }
+}
+
+/// Where lines end: each `\r\n`, lone `\n` and lone `\r` (CRLF, LF and old Mac files alike).
+fn line_breaks(bytes: &[u8]) -> Vec<usize> {
+    (0..bytes.len()).filter(|&i| bytes[i] == b'\r' || (bytes[i] == b'\n' && (i == 0 || bytes[i - 1] != b'\r'))).collect()
+}
+
+/// The 1-based line of the record the CSV reader places at byte `at`: the reader's position
+/// is where it stopped after the previous record, before the rest of its line end and any
+/// blank lines, so those are skipped; then the line breaks before it are counted. (The
+/// reader's own line count counts only `\n` and so is off for CRLF and CR-only files.)
+fn line_at(bytes: &[u8], breaks: &[usize], mut at: usize) -> usize {
+    while at < bytes.len() && (bytes[at] == b'\r' || bytes[at] == b'\n') {
+        at += 1;
+    }
+    1 + breaks.partition_point(|&b| b < at)
+}
+
+/// Half a unit in the last digit of a number as written (`2.25` -> 0.005, `1.5e-4` ->
+/// 0.5e-5, `250` -> 0.5): how far the value it stands for may be from it.
+pub fn display_half_unit(text: &str) -> f64 {
+    let t = text.trim();
+    let (mant, exp) = match t.find(['e', 'E']) {
+        Some(i) => (&t[..i], t[i + 1..].parse::<i32>().unwrap_or(0)),
+        None => (t, 0),
+    };
+    let decimals = mant.split_once('.').map(|(_, d)| d.len() as i32).unwrap_or(0);
+    0.5 * 10f64.powi(exp - decimals)
+}
 
 /// A factor of the data.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -21,6 +115,9 @@ pub struct FactorInfo {
     pub log: bool,
     /// Unit, where known.
     pub unit: String,
+    /// Where the coding comes from: `--factors`, the design's file, or `data` (the column's
+    /// smallest and largest values).
+    pub coding_from: String,
 }
 
 impl FactorInfo {
@@ -35,7 +132,7 @@ impl FactorInfo {
     /// (mid, half range) of the coding, in X or in ln X.
     pub fn coding(&self) -> (f64, f64) {
         let (a, b) = if self.log { (self.low.ln(), self.high.ln()) } else { (self.low, self.high) };
-        ((a + b) / 2.0, (b - a) / 2.0)
+        (a / 2.0 + b / 2.0, b / 2.0 - a / 2.0)
     }
 }
 
@@ -47,6 +144,8 @@ pub type ResponseValues = (Vec<usize>, Vec<f64>, BTreeMap<String, usize>);
 pub struct Data {
     /// Where it came from.
     pub source: String,
+    /// The CSV file read.
+    pub file: String,
     /// Factors.
     pub factors: Vec<FactorInfo>,
     /// Coded factor values, per row.
@@ -55,17 +154,45 @@ pub struct Data {
     pub columns: Vec<String>,
     /// Rows of text.
     pub rows: Vec<Vec<String>>,
-    /// The design kind from summary.json, when known.
+    /// The file line where each row starts (1-based; the header is line 1).
+    pub lines: Vec<usize>,
+    /// The design from summary.json (or the design CSV's sidecar), when known.
     pub design: Option<serde_json::Value>,
+    /// Rows whose `x_` column disagreed with the (edited) actual value, per factor: the
+    /// actual value was coded.
+    pub edited: BTreeMap<String, usize>,
 }
 
 fn bad(file: &str, line: Option<usize>, message: String) -> Error {
     Error::Data { file: file.to_string(), line, message }
 }
 
+/// The sidecar of a design CSV: `<stem>.json`, else `design.json` in its folder, when it is
+/// one `softsweep design` wrote. (path, its `design` object.)
+fn sidecar(csv: &Path) -> Result<Option<(PathBuf, serde_json::Value)>, Error> {
+    let dir = csv.parent().unwrap_or(Path::new(""));
+    let mut cands = vec![csv.with_extension("json")];
+    if cands[0].file_name() != Some(std::ffi::OsStr::new("design.json")) {
+        cands.push(dir.join("design.json"));
+    }
+    for p in cands {
+        let Ok(text) = std::fs::read_to_string(&p) else { continue };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
+        if v["format"].as_str() != Some(SIDECAR_FORMAT) {
+            continue;
+        }
+        let d = v["design"].clone();
+        if !d["factors"].is_array() {
+            return Err(bad(&p.display().to_string(), None, "a softsweep design sidecar without `design.factors`".into()));
+        }
+        return Ok(Some((p, d)));
+    }
+    Ok(None)
+}
+
 impl Data {
-    /// Read a run folder or a CSV file; `factors` names the factor columns (default: the
-    /// design's factors from the folder's summary.json).
+    /// Read a run folder or a CSV file; `factors` names the factor columns as `--factors`
+    /// does ([`FactorSpec`]; default: the design's factors).
     pub fn read(path: &Path, factors: &[String]) -> Result<Data, Error> {
         let (csv_path, summary): (PathBuf, Option<serde_json::Value>) = if path.is_dir() {
             let s = path.join("summary.json");
@@ -76,74 +203,125 @@ impl Data {
             (path.to_path_buf(), None)
         };
         let file = csv_path.display().to_string();
-        let mut rd = csv::ReaderBuilder::new().flexible(false).from_path(&csv_path).map_err(|e| bad(&file, None, format!("cannot read: {e}")))?;
-        let columns: Vec<String> = rd.headers().map_err(|e| bad(&file, Some(1), e.to_string()))?.iter().map(|h| h.trim_start_matches('\u{feff}').to_string()).collect();
+        let bytes = std::fs::read(&csv_path).map_err(|e| bad(&file, None, format!("cannot read: {e}")))?;
+        let mut rd = csv::ReaderBuilder::new().flexible(false).from_reader(&bytes[..]);
+        let breaks = line_breaks(&bytes);
+        let pos_line = |p: Option<&csv::Position>| p.map(|p| line_at(&bytes, &breaks, p.byte() as usize));
+        let columns: Vec<String> = rd.headers().map_err(|e| bad(&file, pos_line(e.position()).or(Some(1)), e.to_string()))?.iter().map(|h| h.trim_start_matches('\u{feff}').to_string()).collect();
         let mut rows = vec![];
-        for (i, r) in rd.records().enumerate() {
-            let r = r.map_err(|e| bad(&file, Some(i + 2), e.to_string()))?;
+        let mut lines = vec![];
+        for r in rd.records() {
+            let r = r.map_err(|e| bad(&file, pos_line(e.position()), e.to_string()))?;
+            lines.push(pos_line(r.position()).unwrap_or(0));
             rows.push(r.iter().map(String::from).collect::<Vec<_>>());
         }
         if rows.is_empty() {
             return Err(bad(&file, None, "no rows".into()));
         }
         let col = |name: &str| columns.iter().position(|c| c == name);
-        let num = |row: &[String], c: usize, line: usize, what: &str| -> Result<f64, Error> {
-            row[c].trim().trim_matches('"').parse::<f64>().map_err(|_| bad(&file, Some(line), format!("{what}: expected a number, got `{}`", row[c])))
+        // Where the coding is defined: summary.json for a run folder, the sidecar for a CSV.
+        let (design, design_file, run_folder): (Option<serde_json::Value>, String, bool) = match &summary {
+            Some(s) => (s.get("design").cloned().filter(|d| !d.is_null()), "summary.json".to_string(), true),
+            None => match sidecar(&csv_path)? {
+                Some((p, d)) => (Some(d), p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(), false),
+                None => (None, String::new(), false),
+            },
         };
-        let design = summary.as_ref().and_then(|s| s.get("design").cloned()).filter(|d| !d.is_null());
-        let mut infos: Vec<FactorInfo> = vec![];
-        let named: Vec<String> = if !factors.is_empty() {
-            factors.to_vec()
+        let specs: Vec<FactorSpec> = if !factors.is_empty() {
+            factors.iter().map(|s| FactorSpec::parse(s, &columns).map_err(|message| Error::Override { arg: format!("--factors {s}"), message })).collect::<Result<_, _>>()?
         } else if let Some(d) = &design {
-            d["factors"].as_array().map(|a| a.iter().filter_map(|f| f["key"].as_str().map(String::from)).collect()).unwrap_or_default()
+            d["factors"].as_array().map(|a| a.iter().filter_map(|f| f["key"].as_str().map(|k| FactorSpec { name: k.to_string(), range: None, log: None })).collect()).unwrap_or_default()
         } else {
             return Err(bad(&file, None, "which columns are the factors? give --factors a,b (the run is not a design whose summary names them)".into()));
         };
-        for (i, name) in named.iter().enumerate() {
-            let c = col(name).ok_or_else(|| bad(&file, Some(1), format!("no column `{name}`; the columns are {}", columns.join(", "))))?;
-            let from_design = design.as_ref().and_then(|d| d["factors"].as_array().and_then(|a| a.iter().find(|f| f["key"].as_str() == Some(name.as_str())).cloned()));
-            let info = match from_design {
-                Some(f) => FactorInfo {
-                    name: name.clone(),
-                    label: super::ols::letter(i),
-                    low: f["low"].as_f64().unwrap_or(f64::NAN),
-                    high: f["high"].as_f64().unwrap_or(f64::NAN),
-                    log: f["log"].as_bool().unwrap_or(false),
-                    unit: f["unit"].as_str().unwrap_or("").to_string(),
-                },
-                None => {
-                    let mut lo = f64::INFINITY;
-                    let mut hi = f64::NEG_INFINITY;
-                    for (j, r) in rows.iter().enumerate() {
-                        let v = num(r, c, j + 2, name)?;
-                        lo = lo.min(v);
-                        hi = hi.max(v);
+        if specs.is_empty() {
+            return Err(bad(&file, None, "the design names no factors; give --factors a,b".into()));
+        }
+        for (i, s) in specs.iter().enumerate() {
+            if specs[..i].iter().any(|t| t.name == s.name) {
+                return Err(Error::Override { arg: format!("--factors {}", s.name), message: "the factor is named twice".into() });
+            }
+        }
+        // Every factor value: a finite number.
+        let mut values: Vec<Vec<f64>> = vec![];
+        let mut idx = vec![];
+        for s in &specs {
+            let c = col(&s.name).ok_or_else(|| bad(&file, Some(1), format!("no column `{}`; the columns are {}", s.name, columns.join(", "))))?;
+            let mut v = Vec::with_capacity(rows.len());
+            for (r, &line) in rows.iter().zip(&lines) {
+                let t = r[c].trim().trim_matches('"');
+                match t.parse::<f64>() {
+                    Ok(x) if x.is_finite() => v.push(x),
+                    Ok(_) => return Err(bad(&file, Some(line), format!("factor `{}`: expected a finite number, got `{}`", s.name, r[c]))),
+                    Err(_) => return Err(bad(&file, Some(line), format!("factor `{}`: expected a number, got `{}`", s.name, r[c]))),
+                }
+            }
+            values.push(v);
+            idx.push(c);
+        }
+        let mut infos: Vec<FactorInfo> = vec![];
+        for (i, s) in specs.iter().enumerate() {
+            let from_design = design.as_ref().and_then(|d| d["factors"].as_array().and_then(|a| a.iter().find(|f| f["key"].as_str() == Some(s.name.as_str())).cloned()));
+            let (lo_i, hi_i) = (0..rows.len()).fold((0, 0), |(a, b), j| (if values[i][j] < values[i][a] { j } else { a }, if values[i][j] > values[i][b] { j } else { b }));
+            let (dlo, dhi) = (values[i][lo_i], values[i][hi_i]);
+            let unit = from_design.as_ref().and_then(|f| f["unit"].as_str()).unwrap_or("").to_string();
+            let (low, high, log, coding_from) = match (s.range, &from_design) {
+                (Some((l, h)), _) => (l, h, s.log.unwrap_or(false), "--factors".to_string()),
+                (None, Some(f)) => {
+                    let (l, h) = (f["low"].as_f64().unwrap_or(f64::NAN), f["high"].as_f64().unwrap_or(f64::NAN));
+                    let log = s.log.unwrap_or(f["log"].as_bool().unwrap_or(false));
+                    if !(l.is_finite() && h.is_finite() && l < h) {
+                        return Err(bad(&design_file, None, format!("factor `{}`: expected finite low < high", s.name)));
                     }
-                    if !(hi > lo) {
-                        return Err(bad(&file, None, format!("factor `{name}` does not vary (every row has {lo})")));
+                    (l, h, log, if s.log.is_some() { format!("{design_file}, coding from --factors") } else { design_file.clone() })
+                }
+                (None, None) => {
+                    if !(dhi > dlo) {
+                        return Err(bad(&file, None, format!("factor `{}` does not vary (every row has {})", s.name, rows[0][idx[i]].trim())));
                     }
-                    FactorInfo { name: name.clone(), label: super::ols::letter(i), low: lo, high: hi, log: false, unit: String::new() }
+                    (dlo, dhi, s.log.unwrap_or(false), "data".to_string())
                 }
             };
+            if log && dlo <= 0.0 {
+                return Err(bad(&file, Some(lines[lo_i]), format!("factor `{}` is coded in ln X but has the value `{}`: expected values > 0", s.name, rows[lo_i][idx[i]].trim())));
+            }
+            if log && low <= 0.0 {
+                return Err(Error::Override { arg: format!("--factors {}", s.name), message: format!("a log-coded factor needs low > 0, got {low}") });
+            }
+            let info = FactorInfo { name: s.name.clone(), label: super::ols::letter(i), low, high, log, unit, coding_from };
+            let (mid, half) = info.coding();
+            if !(mid.is_finite() && half.is_finite() && half > 0.0) {
+                return Err(bad(&file, None, format!("factor `{}`: its range [{}, {}] is too wide to code in floating point", s.name, crate::output::fmt_f64(low), crate::output::fmt_f64(high))));
+            }
             infos.push(info);
         }
-        let idx: Vec<usize> = infos.iter().map(|f| col(&f.name).expect("checked")).collect();
-        let mut x = vec![];
-        for (j, r) in rows.iter().enumerate() {
-            let mut p = vec![];
-            for (f, &c) in infos.iter().zip(&idx) {
-                // A design's coded column is exact; actual values are rounded for display.
-                let coded = col(&format!("x_{}", f.name)).and_then(|cc| r[cc].parse::<f64>().ok());
-                p.push(match coded {
-                    Some(v) => v,
-                    None => f.encode(num(r, c, j + 2, &f.name)?),
-                });
+        let mut edited: BTreeMap<String, usize> = BTreeMap::new();
+        let mut x = Vec::with_capacity(rows.len());
+        for (j, (r, &line)) in rows.iter().zip(&lines).enumerate() {
+            let mut p = Vec::with_capacity(infos.len());
+            for (i, f) in infos.iter().enumerate() {
+                let actual = values[i][j];
+                let mut v = f.encode(actual);
+                // A run's coded column is exact where the actual one is rounded for display.
+                if run_folder && f.coding_from == design_file {
+                    if let Some(coded) = col(&format!("x_{}", f.name)).and_then(|cc| r[cc].trim().parse::<f64>().ok()).filter(|v| v.is_finite()) {
+                        let tol = display_half_unit(&r[idx[i]]) * (1.0 + 1e-9) + 4.0 * f64::EPSILON * actual.abs();
+                        if (f.decode(coded) - actual).abs() <= tol {
+                            v = coded;
+                        } else {
+                            *edited.entry(f.name.clone()).or_default() += 1;
+                        }
+                    }
+                }
+                if !v.is_finite() {
+                    return Err(bad(&file, Some(line), format!("factor `{}`: `{}` cannot be coded in its range [{}, {}]", f.name, r[idx[i]].trim(), crate::output::fmt_f64(f.low), crate::output::fmt_f64(f.high))));
+                }
+                p.push(v);
             }
             x.push(p);
         }
-        Ok(Data { source: path.display().to_string(), factors: infos, x, columns, rows, design })
+        Ok(Data { source: path.display().to_string(), file, factors: infos, x, columns, rows, lines, design, edited })
     }
-
     /// A response's values and the rows that have one: rows whose status (where the data has
     /// a `status` column) is not `ok` or one of `accept`, and rows whose value is not a finite
     /// number, are left out and counted by their status (or by the text of the value). A

@@ -73,7 +73,10 @@ fn markdown(data: &Data, analyses: &[Analysis], optimum: Option<&Optimum>) -> St
     }
     let _ = writeln!(m, "| Factor | Name | Units | Low (-1) | High (+1) | Coding |\n|---|---|---|---|---|---|");
     for f in &data.factors {
-        let _ = writeln!(m, "| {} | {} | {} | {} | {} | {} |", f.label, f.name, f.unit, g(f.low), g(f.high), if f.log { "coded in ln X" } else { "coded in X" });
+        let _ = writeln!(m, "| {} | {} | {} | {} | {} | {} (from {}) |", f.label, f.name, f.unit, g(f.low), g(f.high), if f.log { "coded in ln X" } else { "coded in X" }, f.coding_from);
+    }
+    for (f, n) in &data.edited {
+        let _ = writeln!(m, "\n{n} rows of `{f}` differ from their coded column `x_{f}`: their (edited) `{f}` values are fitted.");
     }
     for a in analyses {
         let _ = writeln!(m, "\n## Response {}\n", a.response);
