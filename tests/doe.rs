@@ -358,3 +358,88 @@ fn every_file_in_sweeps_is_a_valid_scene_or_design_file() {
     }
     assert!(n >= 6, "{n} files");
 }
+
+// ---- issue 34: hostile inputs ----
+
+fn design_err(dir: &std::path::Path, text: &str) -> String {
+    let f = dir.join("h.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = std::process::Command::new(common::bin()).arg("design").arg(&f).arg("--out").arg(dir.join("h.csv")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{text}: {err}");
+    assert!(!err.contains("panicked") && err.contains("h.toml"), "{err}");
+    err
+}
+
+fn factors(k: usize) -> String {
+    (0..k).map(|i| format!("[[sweep.factors]]\nkey = \"f{i}\"\nlow = 0.0\nhigh = 1.0\n")).collect()
+}
+
+#[test]
+fn hash_duplicate_removal_equals_the_linear_search() {
+    let mut rows = central_composite(3, 1.0, 4);
+    rows.extend(box_behnken(3, 3));
+    rows.push(vec![-0.0, 0.0, 0.0]);
+    let (pts, reps) = distinct(rows.clone());
+    let (mut want, mut wreps): (Vec<Vec<f64>>, Vec<u32>) = (vec![], vec![]);
+    for r in &rows {
+        match want.iter().position(|p| p == r) {
+            Some(j) => wreps[j] += 1,
+            None => {
+                want.push(r.clone());
+                wreps.push(1);
+            }
+        }
+    }
+    assert_eq!((pts, reps), (want, wreps));
+}
+
+#[test]
+fn a_large_latin_hypercube_builds_in_linear_time() {
+    // All pairs of 100,000 points took 30-68 s; one draw needs no distances.
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("lhs.toml");
+    std::fs::write(&f, format!("[sweep]\ndesign = \"latin-hypercube\"\nsamples = 100000\n{}", factors(2))).unwrap();
+    let t = std::time::Instant::now();
+    let out = softsweep(&["design", f.to_str().unwrap(), "--out", dir.path().join("d.csv").to_str().unwrap()]);
+    let s = t.elapsed().as_secs_f64();
+    assert!(s < 10.0, "{s} s");
+    assert!(out.contains("100000 runs") && out.contains("one draw"), "{out}");
+    // The same points as the design function gives (one plain draw of seed 1).
+    let t = results_of(&dir.path().join("d.csv"));
+    let want = latin_hypercube(100_000, 2, 1, false, 1);
+    let x: Vec<f64> = col(&t, "x_f1").iter().map(|v| v.parse().unwrap()).collect();
+    assert!(x.iter().zip(&want).all(|(a, w)| *a == w[1]));
+}
+
+#[test]
+fn design_sizes_and_zero_samples_are_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = design_err(dir.path(), &format!("[sweep]\ndesign = \"box-behnken\"\ncenter_points = 4000000000\n{}", factors(3)));
+    assert!(e.contains("sweep.center_points") && e.contains("values"), "{e}");
+    let e = design_err(dir.path(), &format!("[sweep]\ndesign = \"latin-hypercube\"\nsamples = 16777216\n{}", factors(64)));
+    assert!(e.contains("sweep.samples") && e.contains("1073741824 values"), "{e}");
+    let e = design_err(dir.path(), &format!("[sweep]\ndesign = \"sobol\"\nsamples = 0\n{}", factors(2)));
+    assert!(e.contains("sweep.samples") && e.contains("got 0"), "{e}");
+    // Numbers as written, not as 309-digit decimals.
+    let e = design_err(dir.path(), "[sweep]\ndesign = \"box-behnken\"\n[[sweep.factors]]\nkey = \"a\"\nlow = 1e308\nhigh = 1e307\n");
+    assert!(e.contains("low = 1e308, high = 1e307") && !e.contains("000000000"), "{e}");
+    assert!(!dir.path().join("h.csv").exists());
+}
+
+#[test]
+fn design_csv_quotes_keys_and_writes_the_coding_sidecar() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("d.toml");
+    std::fs::write(&f, "[sweep]\ndesign = \"full-factorial\"\nlevels = 2\n[[sweep.factors]]\nkey = \"wall, mm\"\nlow = 4.0\nhigh = 6.0\n[[sweep.factors]]\nkey = 'k \"valve\"'\nlow = 0.01\nhigh = 1.0\nlog = true\n").unwrap();
+    softsweep(&["design", f.to_str().unwrap()]);
+    let t = results_of(&dir.path().join("design.csv"));
+    assert_eq!(t[0], ["case", "replicates", "x_wall, mm", "x_k \"valve\"", "wall, mm", "k \"valve\""]);
+    assert!(t[1..].iter().all(|r| r.len() == 6));
+    assert_eq!(col(&t, "k \"valve\""), ["0.01", "0.01", "1", "1"]);
+    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("design.json")).unwrap()).unwrap();
+    assert_eq!(side["format"], "softsweep-design");
+    let fs = side["design"]["factors"].as_array().unwrap();
+    assert_eq!((fs[1]["key"].as_str(), fs[1]["log"].as_bool(), fs[1]["low"].as_f64()), (Some("k \"valve\""), Some(true), Some(0.01)));
+    assert_eq!(fs[0]["log"].as_bool(), Some(false));
+}
