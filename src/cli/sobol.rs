@@ -15,8 +15,8 @@ pub struct Args {
     /// is not `ok` is dropped and counted).
     #[arg(long = "keep-status", value_name = "STATUS")]
     keep_status: Vec<String>,
-    /// Bootstrap resamples (SALib's default).
-    #[arg(long, default_value_t = 100, value_parser = super::args::count)]
+    /// Bootstrap resamples (SALib's default), 2 to 100000.
+    #[arg(long, default_value_t = 100, value_parser = resamples)]
     resamples: usize,
     /// Confidence level of the intervals.
     #[arg(long, default_value_t = 0.95, value_parser = super::args::open_fraction)]
@@ -27,6 +27,16 @@ pub struct Args {
     /// Output folder (default: <run folder>/sobol).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// Most bootstrap resamples (each is a pass over the base points).
+pub const MAX_RESAMPLES: usize = 100_000;
+
+fn resamples(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<u128>() {
+        Ok(r) if (2..=MAX_RESAMPLES as u128).contains(&r) => Ok(r as usize),
+        _ => Err(format!("expected a whole number in 2..={MAX_RESAMPLES}, got `{s}`")),
+    }
 }
 
 /// Run the command.

@@ -203,7 +203,8 @@ fn actual_coefficients(f: &Fit, factors: &[FactorInfo]) -> Vec<ActualCoefficient
     let mut mons: Vec<Vec<u8>> = cols.keys().cloned().collect();
     let pos = |m: &Vec<u8>| f.terms.iter().position(|t| &t.0 == m).unwrap_or(usize::MAX);
     mons.sort_by_key(|m| (m.iter().map(|&v| v as u32).sum::<u32>(), pos(m), m.clone()));
-    let cov = &f.xtx_inv * f.mse();
+    // In units of y / scale (the standard errors are scaled back).
+    let cov = &f.xtx_inv * f.mse_s();
     mons.iter()
         .map(|m| {
             let row = &cols[m];
@@ -231,7 +232,7 @@ fn actual_coefficients(f: &Fit, factors: &[FactorInfo]) -> Vec<ActualCoefficient
                     .collect::<Vec<_>>()
                     .join(" * ")
             };
-            ActualCoefficient { term: name, estimate: est, se: var.sqrt() }
+            ActualCoefficient { term: name, estimate: est, se: var.sqrt() * f.scale }
         })
         .collect()
 }
@@ -265,6 +266,9 @@ pub fn analyse(response: &str, factors: &[FactorInfo], x: &[Vec<f64>], y: &[f64]
         let left: Vec<String> = left_out.iter().map(|(s, c)| format!("{c} {s}")).collect();
         return Err(format!("{n} rows with a value{}; a fit needs at least 2", if left.is_empty() { String::new() } else { format!(" (left out: {})", left.join(", ")) }));
     }
+    if y.iter().all(|v| *v == y[0]) {
+        return Err(format!("the response does not vary: all {n} rows fitted have the value {}", crate::output::fmt_f64(y[0])));
+    }
     let mut notes = vec![];
     let mut sequential = vec![];
     let mut summaries = vec![];
@@ -274,6 +278,18 @@ pub fn analyse(response: &str, factors: &[FactorInfo], x: &[Vec<f64>], y: &[f64]
         ModelChoice::Poly(d) => {
             if k != 1 {
                 return Err(format!("a polynomial of degree {d} is a model in one factor; {k} factors given"));
+            }
+            let mut distinct: Vec<u64> = x.iter().map(|p| if p[0] == 0.0 { 0 } else { p[0].to_bits() }).collect();
+            distinct.sort_unstable();
+            distinct.dedup();
+            if d + 1 > distinct.len() {
+                return Err(format!(
+                    "a polynomial of degree {d} has {} terms, more than the {} distinct values of `{}` the rows with a value have: at most degree {}",
+                    d + 1,
+                    distinct.len(),
+                    factors[0].name,
+                    distinct.len() - 1
+                ));
             }
             (poly_terms(d), format!("poly{d}"))
         }
@@ -299,10 +315,11 @@ pub fn analyse(response: &str, factors: &[FactorInfo], x: &[Vec<f64>], y: &[f64]
             sequential.push(SeqRow { source: "Mean vs Total".into(), ss: mean_ss, df: 1, ms: mean_ss, f: f64::NAN, p: f64::NAN, aliased: false });
             for w in fits.windows(2) {
                 let (small, big) = (&w[0].1, &w[1].1);
-                let ss = small.sse - big.sse;
+                let ss_s = small.sse_s - big.sse_s;
                 let df = big.p() - small.p();
+                let ss = ss_s * big.scale * big.scale;
                 let ms = ss / df as f64;
-                let fv = ms / big.mse();
+                let fv = (ss_s / df as f64) / big.mse_s();
                 let pv = f_p(fv, df, big.df_res);
                 let aliased = !big.aliased.is_empty();
                 sequential.push(SeqRow { source: format!("{} vs {}", w[1].0.label(), w[0].0.label()), ss, df, ms, f: fv, p: pv, aliased });

@@ -12,6 +12,7 @@ pub mod optimize;
 pub mod report;
 
 use crate::error::{Error, SceneError};
+use crate::output::fmt_f64;
 use analysis::{analyse, Analysis, ModelChoice};
 use data::Data;
 use optimize::{Aim, Criterion, Goal, Optimum};
@@ -32,6 +33,14 @@ impl GoalArg {
     fn response(&self) -> &str {
         match self {
             GoalArg::Maximize(r) | GoalArg::Minimize(r) | GoalArg::Target(r, _) => r,
+        }
+    }
+    /// The goal as the command line gives it.
+    fn flag(&self) -> String {
+        match self {
+            GoalArg::Maximize(r) => format!("--maximize {r}"),
+            GoalArg::Minimize(r) => format!("--minimize {r}"),
+            GoalArg::Target(r, v) => format!("--target {r}={v}"),
         }
     }
 }
@@ -114,6 +123,9 @@ fn criteria(file: &str, df: &DesirabilityFile, observed_of: &dyn Fn(&str) -> Opt
     let mut out = vec![];
     for (i, g) in df.goal.iter().enumerate() {
         let inv = |k: &str, m: String| Error::Scene(SceneError::Invalid { file: file.to_string(), key: format!("goal[{}].{k}", i + 1), message: m });
+        if let Some(j) = df.goal[..i].iter().position(|h| h.response == g.response) {
+            return Err(inv("response", format!("`{}` already has a goal in goal[{}]: give one goal per response", g.response, j + 1)));
+        }
         let (lo, hi) = observed_of(&g.response).ok_or_else(|| inv("response", format!("no fitted response `{}` with values", g.response)))?;
         let c = Criterion {
             response: g.response.clone(),
@@ -133,20 +145,20 @@ fn criteria(file: &str, df: &DesirabilityFile, observed_of: &dyn Fn(&str) -> Opt
 
 fn check_criterion(c: &Criterion) -> Result<(), (&'static str, String)> {
     if !(c.lower.is_finite() && c.upper.is_finite() && c.upper > c.lower) {
-        return Err(("upper", format!("expected lower < upper, got lower = {} and upper = {}", c.lower, c.upper)));
+        return Err(("upper", format!("expected lower < upper, got lower = {} and upper = {}", fmt_f64(c.lower), fmt_f64(c.upper))));
     }
     for (k, v) in [("weight", c.weight), ("weight_upper", c.weight_upper)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err((k, format!("expected a positive number, got {v}")));
+            return Err((k, format!("expected a positive number, got {}", fmt_f64(v))));
         }
     }
     if !(c.importance.is_finite() && (1.0..=5.0).contains(&c.importance)) {
-        return Err(("importance", format!("expected 1 to 5 (Design-Expert's + to +++++), got {}", c.importance)));
+        return Err(("importance", format!("expected 1 to 5 (Design-Expert's + to +++++), got {}", fmt_f64(c.importance))));
     }
     match (c.goal, c.target) {
         (Goal::Target, None) => return Err(("target", "goal = \"target\" needs `target`".into())),
         (Goal::Target, Some(t)) if !(c.lower..=c.upper).contains(&t) => {
-            return Err(("target", format!("expected a target within [lower, upper] = [{}, {}], got {t}", c.lower, c.upper)))
+            return Err(("target", format!("expected a target within [lower, upper] = [{}, {}], got {}", fmt_f64(c.lower), fmt_f64(c.upper), fmt_f64(t))))
         }
         (g, Some(_)) if g != Goal::Target => return Err(("target", "a target is only for goal = \"target\"".into())),
         _ => {}
@@ -156,10 +168,16 @@ fn check_criterion(c: &Criterion) -> Result<(), (&'static str, String)> {
 
 /// Fit, analyse, optimise and write the report.
 pub fn study(req: &Request) -> Result<Study, Error> {
-    let data = Data::read(&req.source, &req.factors)?;
     if req.desirability.is_some() && !req.goals.is_empty() {
         return Err(Error::Override { arg: "--desirability".into(), message: "give goals either on the command line or in the desirability file, not both".into() });
     }
+    // One goal per response: `--maximize y --minimize y` (or the same goal twice) is refused.
+    for (i, g) in req.goals.iter().enumerate() {
+        if let Some(h) = req.goals[..i].iter().find(|h| h.response() == g.response()) {
+            return Err(Error::Override { arg: format!("{} {}", h.flag(), g.flag()), message: format!("two goals for the response `{}`: give one goal per response", g.response()) });
+        }
+    }
+    let data = Data::read(&req.source, &req.factors)?;
     let dfile = req.desirability.as_deref().map(load_desirability).transpose()?;
     let mut responses: Vec<String> = req.responses.clone();
     let goal_responses = req.goals.iter().map(|g| g.response().to_string()).chain(dfile.iter().flat_map(|(_, d)| d.goal.iter().map(|g| g.response.clone())));
@@ -209,12 +227,7 @@ pub fn study(req: &Request) -> Result<Study, Error> {
         let fits: Vec<(&str, &ols::Fit)> = analyses.iter().map(|a| (a.response.as_str(), a.fit.as_ref().expect("fitted"))).collect();
         let names: Vec<String> = data.factors.iter().map(|f| f.name.clone()).collect();
         let decode = |i: usize, x: f64| data.factors[i].decode(x);
-        let mut pts: Vec<Vec<f64>> = vec![];
-        for p in &data.x {
-            if !pts.contains(p) {
-                pts.push(p.clone());
-            }
-        }
+        let (pts, _) = crate::scene::design::distinct(data.x.clone());
         optimize::optimize(&fits, &names, &decode, &aim, &pts, req.seed)
     });
     std::fs::create_dir_all(&req.out).map_err(|source| Error::Output { path: req.out.clone(), source })?;

@@ -150,10 +150,18 @@ pub struct Fit {
     pub n: usize,
     /// Residual degrees of freedom.
     pub df_res: usize,
-    /// Residual sum of squares.
+    /// Residual sum of squares (may overflow to inf for a hugely scaled response: the
+    /// statistics come from `sse_s` and `sst_s`).
     pub sse: f64,
-    /// Corrected total sum of squares.
+    /// Corrected total sum of squares (see `sse`).
     pub sst: f64,
+    /// The power of two the response was divided by for the fit (1 unless its values are
+    /// beyond 2^+-400, where squares would overflow or underflow).
+    pub scale: f64,
+    /// Residual sum of squares of y / scale.
+    pub sse_s: f64,
+    /// Corrected total sum of squares of y / scale.
+    pub sst_s: f64,
     /// Mean of y.
     pub mean: f64,
     /// Fitted values.
@@ -178,6 +186,17 @@ pub fn fit(x: &[Vec<f64>], y: &[f64], model: &[Term]) -> Result<Fit, String> {
     if n == 0 || model.is_empty() {
         return Err("no rows with a value to fit".into());
     }
+    if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+        return Err(format!("observation {} is not a finite number ({})", i + 1, y[i]));
+    }
+    if let Some(i) = x.iter().position(|r| r.iter().any(|v| !v.is_finite())) {
+        return Err(format!("point {} has a coded factor value that is not a finite number ({:?})", i + 1, x[i]));
+    }
+    let scale = response_scale(y);
+    let y_s: Vec<f64> = y.iter().map(|v| v / scale).collect();
+    if model.iter().any(|t| design_matrix(x, std::slice::from_ref(t)).iter().any(|v| !v.is_finite())) {
+        return Err("a term's column overflows floating point at these factor values".into());
+    }
     // Keep terms in order while each adds rank (relative to the largest singular value).
     let mut kept: Vec<Term> = vec![];
     let mut aliased = vec![];
@@ -199,7 +218,7 @@ pub fn fit(x: &[Vec<f64>], y: &[f64], model: &[Term]) -> Result<Fit, String> {
         return Err(format!("{n} observations for {p} terms: the model cannot be fitted"));
     }
     let xm = design_matrix(x, &kept);
-    let yv = DVector::from_column_slice(y);
+    let yv = DVector::from_column_slice(&y_s);
     let svd = xm.clone().svd(true, true);
     let u = svd.u.as_ref().expect("u computed");
     let vt = svd.v_t.as_ref().expect("v_t computed");
@@ -213,9 +232,9 @@ pub fn fit(x: &[Vec<f64>], y: &[f64], model: &[Term]) -> Result<Fit, String> {
     let b = vt.transpose() * w;
     let fitted = &xm * &b;
     let res = &yv - &fitted;
-    let sse = res.dot(&res);
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let sst = y.iter().map(|v| (v - mean) * (v - mean)).sum();
+    let sse_s = res.dot(&res);
+    let mean_s = y_s.iter().sum::<f64>() / n as f64;
+    let sst_s: f64 = y_s.iter().map(|v| (v - mean_s) * (v - mean_s)).sum();
     // (X^T X)^-1 = V S^-2 V^T; h_ii = sum_k U_ik^2.
     let mut s2 = DMatrix::zeros(p, p);
     for k in 0..p {
@@ -226,17 +245,32 @@ pub fn fit(x: &[Vec<f64>], y: &[f64], model: &[Term]) -> Result<Fit, String> {
     Ok(Fit {
         terms: kept,
         aliased,
-        coef: b.iter().cloned().collect(),
+        coef: b.iter().map(|v| v * scale).collect(),
         xtx_inv,
         n,
         df_res: n - p,
-        sse,
-        sst,
-        mean,
-        fitted: fitted.iter().cloned().collect(),
-        residuals: res.iter().cloned().collect(),
+        sse: sse_s * scale * scale,
+        sst: sst_s * scale * scale,
+        scale,
+        sse_s,
+        sst_s,
+        mean: mean_s * scale,
+        fitted: fitted.iter().map(|v| v * scale).collect(),
+        residuals: res.iter().map(|v| v * scale).collect(),
         leverage,
     })
+}
+
+/// The power of two a response is divided by for its fit: 1 where its largest magnitude is
+/// within 2^+-400 (squares and their sums stay in range; the fit is then bit for bit the
+/// unscaled one), else the power of two nearest it. Dividing by a power of two is exact.
+pub fn response_scale(y: &[f64]) -> f64 {
+    let m = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if m == 0.0 || (2f64.powi(-400)..=2f64.powi(400)).contains(&m) {
+        return 1.0;
+    }
+    let e = (m.log2().round() as i64).clamp(-1022, 1023);
+    f64::from_bits(((e + 1023) as u64) << 52)
 }
 
 /// Two-sided p-value of a t statistic with `df` degrees of freedom.
@@ -276,15 +310,19 @@ impl Fit {
     }
     /// Residual mean square (NaN without residual degrees of freedom).
     pub fn mse(&self) -> f64 {
+        self.mse_s() * self.scale * self.scale
+    }
+    /// Residual mean square of y / scale.
+    pub fn mse_s(&self) -> f64 {
         if self.df_res == 0 {
             f64::NAN
         } else {
-            self.sse / self.df_res as f64
+            self.sse_s / self.df_res as f64
         }
     }
     /// Standard errors of the coefficients.
     pub fn se(&self) -> Vec<f64> {
-        (0..self.p()).map(|j| (self.mse() * self.xtx_inv[(j, j)]).sqrt()).collect()
+        (0..self.p()).map(|j| (self.mse_s() * self.xtx_inv[(j, j)]).sqrt() * self.scale).collect()
     }
     /// t statistics.
     pub fn t(&self) -> Vec<f64> {
@@ -296,7 +334,7 @@ impl Fit {
     }
     /// R^2.
     pub fn r2(&self) -> f64 {
-        1.0 - self.sse / self.sst
+        1.0 - self.sse_s / self.sst_s
     }
     /// Adjusted R^2.
     pub fn r2_adj(&self) -> f64 {
@@ -308,33 +346,37 @@ impl Fit {
     /// PRESS = sum (e_i / (1 - h_ii))^2 (NaN when a point has leverage 1: the fit passes
     /// through it whatever its value).
     pub fn press(&self) -> f64 {
+        self.press_s() * self.scale * self.scale
+    }
+    /// PRESS of y / scale.
+    pub fn press_s(&self) -> f64 {
         let mut s = 0.0;
         for (e, h) in self.residuals.iter().zip(&self.leverage) {
             if 1.0 - h <= 1e-10 {
                 return f64::NAN;
             }
-            s += (e / (1.0 - h)).powi(2);
+            s += (e / self.scale / (1.0 - h)).powi(2);
         }
         s
     }
     /// Predicted R^2 = 1 - PRESS / SS_total.
     pub fn r2_pred(&self) -> f64 {
-        1.0 - self.press() / self.sst
+        1.0 - self.press_s() / self.sst_s
     }
     /// Std. dev. = sqrt(MS_residual).
     pub fn std_dev(&self) -> f64 {
-        self.mse().sqrt()
+        self.mse_s().sqrt() * self.scale
     }
     /// Adeq Precision: the range of the fitted values over the average standard error of a
     /// prediction, sqrt(p MS_res / n) (> 4 is adequate, Design-Expert).
     pub fn adeq_precision(&self) -> f64 {
         let (lo, hi) = self.fitted.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        (hi - lo) / (self.p() as f64 * self.mse() / self.n as f64).sqrt()
+        (hi - lo) / self.scale / (self.p() as f64 * self.mse_s() / self.n as f64).sqrt()
     }
     /// Overall F of the model against the mean, and its p.
     pub fn f_overall(&self) -> (f64, f64) {
         let df1 = self.p() - 1;
-        let f = ((self.sst - self.sse) / df1 as f64) / self.mse();
+        let f = ((self.sst_s - self.sse_s) / df1 as f64) / self.mse_s();
         (f, f_p(f, df1, self.df_res))
     }
     /// Prediction at coded x: (y hat, standard error of the mean, 95 % prediction interval).
@@ -342,8 +384,8 @@ impl Fit {
         let f = DVector::from_iterator(self.p(), self.terms.iter().map(|t| t.eval(x)));
         let yhat = f.iter().zip(&self.coef).map(|(a, b)| a * b).sum::<f64>();
         let q = (f.transpose() * &self.xtx_inv * &f)[(0, 0)];
-        let se_mean = (self.mse() * q).sqrt();
-        let half = t975(self.df_res) * (self.mse() * (1.0 + q)).sqrt();
+        let se_mean = (self.mse_s() * q).sqrt() * self.scale;
+        let half = t975(self.df_res) * (self.mse_s() * (1.0 + q)).sqrt() * self.scale;
         (yhat, se_mean, (yhat - half, yhat + half))
     }
     /// The fitted value at coded x.
