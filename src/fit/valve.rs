@@ -233,6 +233,13 @@ pub fn fit(t: &Table, opt: &ValveFitOptions) -> Result<ValveFit, Error> {
     if !(k.is_finite() && sqs.is_finite() && qq.is_finite()) {
         return Err(err(&t.file, None, format!("the least-squares sums overflow (K = {k}): the pressure drops or flows are out of floating-point range; check their units")));
     }
+    if !(k > 0.0) {
+        return Err(err(
+            &t.file,
+            None,
+            format!("the least-squares K is {} (not > 0): the flow runs against the pressure drop; a valve's K is positive, so check the signs of the flow and pressure-drop columns", super::num(k)),
+        ));
+    }
     let rss: f64 = used.iter().map(|&i| (q[i] - k * dp[i].signum() * dp[i].abs().sqrt()).powi(2)).sum();
     let relative_rms = (rss / qq.max(f64::MIN_POSITIVE)).sqrt();
     if !relative_rms.is_finite() {
@@ -261,6 +268,20 @@ mod tests {
         // Zero phase: the filtered sine peaks where the input does.
         let (i_in, i_out) = ((5000..5100).max_by(|&a, &b| x[a].total_cmp(&x[b])).unwrap(), (5000..5100).max_by(|&a, &b| y[a].total_cmp(&y[b])).unwrap());
         assert!(i_in.abs_diff(i_out) <= 1);
+    }
+
+    #[test]
+    fn a_negative_k_is_refused() {
+        // Flow against the pressure drop (a sign slip in the data): the least-squares K is
+        // -2e-9 and no valve has it.
+        let mut text = "time,dp [Pa],flow\n".to_string();
+        for i in 0..200 {
+            let dp = if (i / 50) % 2 == 0 { 4.0e4 } else { -2.5e4 };
+            text += &format!("{},{dp},{}\n", i as f64 * 0.01, -2e-9 * f64::signum(dp) * f64::abs(dp).sqrt());
+        }
+        let t = crate::fit::Table::parse(&text, "neg.csv").unwrap();
+        let e = fit(&t, &ValveFitOptions::default()).unwrap_err().to_string();
+        assert!(e.contains("neg.csv") && e.contains("K is -") && e.contains("not > 0"), "{e}");
     }
 
     #[test]
