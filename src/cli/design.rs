@@ -19,7 +19,7 @@ pub fn run(a: Args) -> Result<(), Error> {
     let out = a.out.clone().unwrap_or_else(|| a.file.with_file_name("design.csv"));
     let side = plan::write(&out, &d)?;
     let reps: u32 = d.replicates.iter().map(|r| r - 1).sum();
-    println!(
+    say!(
         "softsweep design: {} ({} factors): {} runs, {} distinct points{} -> {}",
         d.kind.as_str(),
         d.factors.len(),
@@ -28,9 +28,9 @@ pub fn run(a: Args) -> Result<(), Error> {
         if reps > 0 { format!(" ({reps} replicate rows, counted in `replicates`)") } else { String::new() },
         out.display()
     );
-    println!("  factor coding (read by `softsweep rsm` for a CSV in this folder) -> {}", side.display());
+    say!("  factor coding (read by `softsweep rsm` for a CSV in this folder) -> {}", side.display());
     if let Some(n) = d.info["note"].as_str() {
-        println!("  note: {n}");
+        say!("  note: {n}");
     }
     Ok(())
 }

@@ -60,14 +60,14 @@ pub fn run(what: FitCmd) -> Result<(), Error> {
                 let t = crate::fit::Table::read(&data)?;
                 let f = crate::fit::accumulator::fit(&t, &crate::fit::accumulator::AccumulatorFitOptions { volume_column, pressure_column, unit, threshold, max_order })?;
                 if json {
-                    println!("{}", serde_json::to_string_pretty(&f).unwrap_or_default());
+                    say!("{}", serde_json::to_string_pretty(&f).unwrap_or_default());
                 } else {
-                    println!("{}: {} points, V in [{}, {}], pressure in {}", data.display(), f.points, f.v_range.0, f.v_range.1, f.unit);
+                    say!("{}: {} points, V in [{}, {}], pressure in {}", data.display(), f.points, f.v_range.0, f.v_range.1, f.unit);
                     for o in &f.orders {
-                        println!("  order {}: res {:.4e} {}{}", o.order, o.residual, o.change.map(|e| format!("e {:.2} %", 100.0 * e)).unwrap_or_default(), if o.order == f.selected { "  <- selected" } else { "" });
+                        say!("  order {}: res {:.4e} {}{}", o.order, o.residual, o.change.map(|e| format!("e {:.2} %", 100.0 * e)).unwrap_or_default(), if o.order == f.selected { "  <- selected" } else { "" });
                     }
-                    println!("monotone over the data: {}", if f.monotone { "yes" } else { "NO (dP/dV <= 0 somewhere: the model's equilibria may not be unique)" });
-                    print!("{}", f.toml());
+                    say!("monotone over the data: {}", if f.monotone { "yes" } else { "NO (dP/dV <= 0 somewhere: the model's equilibria may not be unique)" });
+                    say!("{}", f.toml().trim_end_matches('\n'));
                 }
             }
         FitCmd::Valve { data, unit, piston_area, filter_hz, trim, json } => {
@@ -75,13 +75,13 @@ pub fn run(what: FitCmd) -> Result<(), Error> {
                 let o = crate::fit::valve::ValveFitOptions { unit, piston_area, filter_hz, trim, ..Default::default() };
                 let f = crate::fit::valve::fit(&t, &o)?;
                 if json {
-                    println!("{}", serde_json::to_string_pretty(&f).unwrap_or_default());
+                    say!("{}", serde_json::to_string_pretty(&f).unwrap_or_default());
                 } else {
-                    println!(
+                    say!(
                         "{}: K = {:.5e} m^3 Pa^-1/2 s^-1, orifice area {:.5e} m^2 (Cd {}, rho {}), relative RMS residual {:.2} % over {} samples of {} strokes",
                         data.display(), f.k, f.area, o.cd, o.rho, 100.0 * f.relative_rms, f.samples, f.strokes
                     );
-                    println!("[[valves]]\nk = {:.6e}", f.k);
+                    say!("[[valves]]\nk = {:.6e}", f.k);
                 }
             }
     }

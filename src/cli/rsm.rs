@@ -83,17 +83,17 @@ pub fn run(a: Args) -> Result<(), Error> {
     let out = a.out.clone().unwrap_or_else(|| if a.source.is_dir() { a.source.join("rsm") } else { a.source.parent().unwrap_or(std::path::Path::new(".")).join("rsm") });
     let req = Request { source: a.source.clone(), responses: a.responses.clone(), model, factors: a.factors.clone(), goals, desirability: a.desirability.clone(), accept_status: a.keep_status.clone(), seed: a.seed, out: out.clone() };
     let s = study(&req)?;
-    println!(
+    say!(
         "softsweep rsm: {} rows, factors {}",
         s.data.rows.len(),
         s.data.factors.iter().map(|f| format!("{} = {} ({}{}..{}, from {})", f.label, f.name, if f.log { "ln " } else { "" }, g(f.low), g(f.high), f.coding_from)).collect::<Vec<_>>().join(", ")
     );
     for (f, n) in &s.data.edited {
-        println!("  note: {n} rows of `{f}` differ from their coded column x_{f}: their (edited) `{f}` values are fitted");
+        say!("  note: {n} rows of `{f}` differ from their coded column x_{f}: their (edited) `{f}` values are fitted");
     }
     for an in &s.analyses {
         let st = |k: &str| an.statistics.get(k).copied().unwrap_or(f64::NAN);
-        println!(
+        say!(
             "{}: {} model{}, R2 {}, adj {}, pred {}, n {}{}",
             an.response,
             an.model,
@@ -105,13 +105,13 @@ pub fn run(a: Args) -> Result<(), Error> {
             if an.left_out.is_empty() { String::new() } else { format!(", left out {:?}", an.left_out) }
         );
         for n in &an.notes {
-            println!("  note: {n}");
+            say!("  note: {n}");
         }
     }
     if let Some(o) = &s.optimum {
         let at: Vec<String> = s.data.factors.iter().zip(&o.actual).map(|(f, v)| format!("{} = {}", f.name, g(*v))).collect();
-        println!("optimum ({}): {} -> {}", o.aim, at.join(", "), g(o.score));
+        say!("optimum ({}): {} -> {}", o.aim, at.join(", "), g(o.score));
     }
-    println!("wrote {} files to {}", s.files.len(), out.display());
+    say!("wrote {} files to {}", s.files.len(), out.display());
     Ok(())
 }

@@ -51,18 +51,18 @@ pub fn run(a: Args) -> Result<(), Error> {
     let out = a.out.clone().unwrap_or_else(|| a.run.join("sobol"));
     let files = write(&out, &all)?;
     for s in &all {
-        println!("{} (N = {}{}):", s.response, s.n, if s.dropped.is_empty() { String::new() } else { format!(", dropped base points {:?}", s.dropped) });
+        say!("{} (N = {}{}):", s.response, s.n, if s.dropped.is_empty() { String::new() } else { format!(", dropped base points {:?}", s.dropped) });
         let w = s.second.iter().map(|p| p.a.len() + p.b.len() + 3).chain(s.first_and_total.iter().map(|f| f.factor.len())).max().unwrap_or(8);
         for f in &s.first_and_total {
-            println!("  {:<w$}  S1 {:>8.4} ± {:.4}   ST {:>8.4} ± {:.4}", f.factor, f.s1, f.s1_conf, f.st, f.st_conf);
+            say!("  {:<w$}  S1 {:>8.4} ± {:.4}   ST {:>8.4} ± {:.4}", f.factor, f.s1, f.s1_conf, f.st, f.st_conf);
         }
         for p in &s.second {
-            println!("  {:<w$}  S2 {:>8.4} ± {:.4}", format!("{} x {}", p.a, p.b), p.s2, p.s2_conf);
+            say!("  {:<w$}  S2 {:>8.4} ± {:.4}", format!("{} x {}", p.a, p.b), p.s2, p.s2_conf);
         }
         if let Some(n) = &s.note {
-            println!("  note: {n}");
+            say!("  note: {n}");
         }
     }
-    println!("wrote {} files to {}", files.len(), out.display());
+    say!("wrote {} files to {}", files.len(), out.display());
     Ok(())
 }
