@@ -651,6 +651,8 @@ fn names_of_the_engine_columns_are_refused() {
         ("results_file = \".softsweep-work.json\"", "command.results_file", "softsweep writes"),
         ("run = [\"{scene_dir}/no-such-driver\"]", "command.run[1]", "not found"),
         ("timeout = \"1e9 h\"", "command.timeout", "at most a year"),
+        // A device is no file to hash or copy (reading /dev/zero never ended).
+        ("files = [\"/dev/zero\"]", "command.files[1]", "not a regular file"),
     ] {
         let text = base.replace("{X}", x).replace("run = [\"true\"]\nrun", "run");
         let s = setup(&text, serde_json::json!({}));
