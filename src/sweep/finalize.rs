@@ -271,7 +271,7 @@ fn publish<M: Model>(
                         for line in text.split_inclusive('\n') {
                             pending.push_str(line);
                             next_case += 1;
-                            if next_case % group == 0 {
+                            if next_case.is_multiple_of(group) {
                                 t.push_csv(&pending)?;
                                 pending.clear();
                             }

@@ -97,6 +97,8 @@ pub fn reserve_descriptors(jobs: usize) -> Result<(), String> {
         if unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) } != 0 {
             return Ok(());
         }
+        // rlim_t is u64 on Linux, other widths elsewhere.
+        #[allow(clippy::unnecessary_cast)]
         let (cur, max) = (lim.rlim_cur as u64, lim.rlim_max as u64);
         if cur >= need || lim.rlim_cur == libc::RLIM_INFINITY {
             return Ok(());
