@@ -721,3 +721,27 @@ fn too_few_file_descriptors_stop_the_run_without_recording_cases() {
     assert!(err.contains("file descriptors") && err.contains("command.jobs"), "{err}");
     assert!(recorded(&s.dir.join("o")).is_empty(), "no case recorded as failed");
 }
+
+#[test]
+fn a_file_edited_during_the_run_stops_it_before_the_next_case_uses_it() {
+    // The first case's driver edits the scene's input file (as a user editing a mesh while a
+    // long study runs would); the next case would copy the edited file into a run whose
+    // identity holds the old one's hash.
+    let line = "echo edited >> {scene_dir}/input.txt; printf '{{\"f\": 1, \"g\": 2, \"h\": 3}}' > {results}";
+    let s = setup(&shell_scene(line, "files = [\"input.txt\"]\njobs = 1", "[1.0, 2.0, 3.0]"), serde_json::json!({}));
+    std::fs::write(s.dir.join("input.txt"), "mesh\n").unwrap();
+    let out = s.run("o", &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("input.txt") && err.contains("changed since this run started"), "{err}");
+    assert!(!s.dir.join("o/results.csv").exists(), "no results of a mixed run");
+    // The edited driver is caught the same way.
+    let drv = s.dir.join("driver.sh");
+    std::fs::write(&drv, "echo '# edited' >> \"$0\"\nprintf '{\"f\": 1, \"g\": 2, \"h\": 3}' > \"$1\"\n").unwrap();
+    let s2 = setup(&shell_scene("sh {scene_dir}/driver.sh {results}", "jobs = 1", "[1.0, 2.0, 3.0]"), serde_json::json!({}));
+    std::fs::copy(&drv, s2.dir.join("driver.sh")).unwrap();
+    let out = s2.run("o", &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("driver.sh") && err.contains("changed since this run started"), "{err}");
+}

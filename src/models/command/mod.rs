@@ -188,9 +188,14 @@ impl CommandModel {
     }
 
     /// Fill a claimed work directory: files copied, templates filled, the parameters file
-    /// written.
+    /// written; a copied file or the driver that no longer has the hash the run's identity
+    /// holds stops the run.
     fn prepare(&self, work: &Path, p: &CommandParams) -> Result<(), Error> {
         let io = |path: &Path, source: std::io::Error| Error::Output { path: path.to_path_buf(), source };
+        let changed = |path: &Path| Error::Refused {
+            path: path.to_path_buf(),
+            message: "changed since this run started (its SHA-256 is part of the run's identity); the run stops, keeping the cases done: run again to start over with the edited file".into(),
+        };
         for f in &self.scene.files {
             let to = work.join(&f.name);
             match &f.template {
@@ -200,7 +205,18 @@ impl CommandModel {
                 }
                 None => {
                     std::fs::copy(&f.source, &to).map_err(|e| io(&to, e))?;
+                    // The run's identity holds the file's hash from the parse: a file edited
+                    // since then would make this case another run's, so the run stops.
+                    let now = crate::scene::sha256_file_hex(&to).map_err(|e| io(&to, e))?;
+                    if now != f.sha256 {
+                        return Err(changed(&f.source));
+                    }
                 }
+            }
+        }
+        for prog in &self.scene.programs {
+            if crate::scene::sha256_file_hex(&prog.path).ok().as_deref() != Some(prog.sha256.as_str()) {
+                return Err(changed(&prog.path));
             }
         }
         let text = files::parameters_text(self.scene.parameters_format, &self.names(), &p.values, &self.scene.responses, p.case);
@@ -292,17 +308,10 @@ impl CommandModel {
         Ok(CommandOutcome { status, values: vec![f64::NAN; n], attempts, seconds: t0.elapsed().as_secs_f64(), message })
     }
 
-    /// Check one parameter's value: finite and within its bounds.
+    /// Check one parameter's value: finite, within its bounds, one of its allowed values.
     fn check_one(&self, key: usize, v: f64) -> Result<(), Invalid> {
         let q = &self.scene.parameters[key];
-        if !v.is_finite() {
-            return Err(Invalid::new(q.name.clone(), format!("expected a finite number, got {}", crate::output::fmt_f64(v))));
-        }
-        if q.min.is_some_and(|lo| v < lo) || q.max.is_some_and(|hi| v > hi) {
-            let b = |x: Option<f64>, d: &str| x.map(crate::output::fmt_f64).unwrap_or_else(|| d.into());
-            return Err(Invalid::new(q.name.clone(), format!("expected a value in [{}, {}], got {}", b(q.min, "-inf"), b(q.max, "inf"), crate::output::fmt_f64(v))));
-        }
-        Ok(())
+        q.check(v).map_err(|m| Invalid::new(q.name.clone(), m))
     }
 
     /// Check every value of a case (NaN skipped with `skip_nan`: an axis sets it).

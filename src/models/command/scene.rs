@@ -20,6 +20,8 @@
 //! unit = "mm"
 //! value = 5.0                      # or a sweep axis / design factor over `wall`
 //! min = 1.0                        # optional bounds: a case outside is `invalid`
+//! # allowed = [0, 3, 4, 5, 6]      # or the only valid values (a fixed value or an axis's
+//! #                                # listed values outside them are refused at once)
 //! [[command.responses]]            # what the results file must hold
 //! name = "elongation"
 //! unit = "mm"
@@ -122,6 +124,8 @@ pub struct ParameterSpec {
     pub min: Option<f64>,
     /// Largest valid value.
     pub max: Option<f64>,
+    /// The only valid values, where a parameter takes a few (channel sides 0, 3, 4, ...).
+    pub allowed: Option<Vec<f64>>,
 }
 
 /// `[[command.responses]]`.
@@ -181,6 +185,27 @@ pub struct Parameter {
     pub min: Option<f64>,
     /// Bounds.
     pub max: Option<f64>,
+    /// The only valid values (empty: any within the bounds).
+    pub allowed: Vec<f64>,
+}
+
+impl Parameter {
+    /// Whether `v` is a valid value: finite, within the bounds, one of `allowed` where given.
+    /// The message says what was expected.
+    pub fn check(&self, v: f64) -> Result<(), String> {
+        let f = crate::output::fmt_f64;
+        if !v.is_finite() {
+            return Err(format!("expected a finite number, got {}", f(v)));
+        }
+        if self.min.is_some_and(|lo| v < lo) || self.max.is_some_and(|hi| v > hi) {
+            let b = |x: Option<f64>, d: &str| x.map(f).unwrap_or_else(|| d.into());
+            return Err(format!("expected a value in [{}, {}], got {}", b(self.min, "-inf"), b(self.max, "inf"), f(v)));
+        }
+        if !self.allowed.is_empty() && !self.allowed.contains(&v) {
+            return Err(format!("expected one of {}, got {}", self.allowed.iter().map(|&a| f(a)).collect::<Vec<_>>().join(", "), f(v)));
+        }
+        Ok(())
+    }
 }
 
 /// A response as the model uses it.
@@ -491,7 +516,27 @@ pub fn parse(text: &str, file: &str, stem: &str) -> Result<(CommandScene, Envelo
                 return Err(inv(&format!("{key}.max"), format!("expected max >= min ({lo}), got {hi}")));
             }
         }
-        parameters.push(Parameter { name: p.name.clone(), unit: p.unit.clone().unwrap_or_else(|| "-".into()), min: p.min, max: p.max });
+        let allowed = p.allowed.clone().unwrap_or_default();
+        if p.allowed.is_some() && allowed.is_empty() {
+            return Err(inv(&format!("{key}.allowed"), "expected at least one value".into()));
+        }
+        if let Some(a) = allowed.iter().find(|a| !a.is_finite()) {
+            return Err(inv(&format!("{key}.allowed"), format!("expected finite values, got {a}")));
+        }
+        let q = Parameter { name: p.name.clone(), unit: p.unit.clone().unwrap_or_else(|| "-".into()), min: p.min, max: p.max, allowed };
+        // A value the scene states outright is checked now, before any case runs: a fixed
+        // value, and each value an axis lists.
+        if !is_swept {
+            q.check(v).map_err(|m| inv(&format!("{key}.value"), m))?;
+        }
+        for (j, axis) in sf.sweep.iter().flat_map(|s| s.axes.iter()).enumerate() {
+            if axis.key == p.name {
+                for x in axis.values.iter().flatten() {
+                    q.check(*x).map_err(|m| inv(&format!("sweep.axes[{}].values", j + 1), format!("{}: {m}", p.name)))?;
+                }
+            }
+        }
+        parameters.push(q);
         base.push(v);
     }
     if c.responses.is_empty() {
@@ -737,6 +782,32 @@ mod tests {
         assert_eq!(parse_duration(&toml::Value::String("1.5e-1 h".into())).unwrap(), 540.0);
         assert!(parse_duration(&toml::Value::String("1e9h".into())).is_err());
         assert!(parse_duration(&toml::Value::Integer(0)).is_err());
+    }
+
+    /// A scene whose one parameter is `spec` and whose sweep is `sweep`.
+    fn with_parameter(spec: &str, sweep: &str) -> Result<(CommandScene, Envelope), SceneError> {
+        let text = format!("model = \"command\"\n[command]\nrun = [\"true\"]\n[[command.parameters]]\nname = \"sides\"\n{spec}\n[[command.responses]]\nname = \"f\"\n{sweep}");
+        parse(&text, "s.toml", "s")
+    }
+
+    #[test]
+    fn allowed_values_and_stated_values_are_checked_at_parse() {
+        let axis = |v: &str| format!("[[sweep.axes]]\nkey = \"sides\"\nvalues = [{v}]\n");
+        let (scene, _) = with_parameter("allowed = [0, 3, 4]", &axis("0, 3, 4")).unwrap();
+        let q = &scene.parameters[0];
+        assert!(q.check(3.0).is_ok() && q.check(0.0).is_ok());
+        assert_eq!(q.check(2.0).unwrap_err(), "expected one of 0, 3, 4, got 2");
+        assert!(q.check(f64::NAN).is_err());
+        let err = |spec: &str, sweep: &str| with_parameter(spec, sweep).unwrap_err().to_string();
+        let e = err("allowed = [0, 3, 4]", &axis("0, 2"));
+        assert!(e.contains("sweep.axes[1].values") && e.contains("sides: expected one of 0, 3, 4, got 2"), "{e}");
+        let e = err("value = -1.0\nmin = 0.1", "");
+        assert!(e.contains("command.parameters[1].value") && e.contains("expected a value in [0.1, inf], got -1"), "{e}");
+        let e = err("value = 2.0\nallowed = [0, 3]", "");
+        assert!(e.contains("command.parameters[1].value") && e.contains("expected one of 0, 3, got 2"), "{e}");
+        assert!(err("value = 3.0\nallowed = []", "").contains("command.parameters[1].allowed"));
+        // An axis given as a range is checked per case (`invalid`), not at parse.
+        assert!(with_parameter("min = 0.0", "[[sweep.axes]]\nkey = \"sides\"\nstart = -1.0\nstop = 1.0\ncount = 3\n").is_ok());
     }
 
     #[test]
