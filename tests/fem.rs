@@ -147,7 +147,7 @@ fn bad_parameters_are_refused_before_anything_runs() {
         let out = tmp.path().join("out");
         let o = Command::new(common::bin()).arg("run").arg(&scene).arg("--out").arg(&out).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{to}: accepted");
+        assert_eq!(o.status.code(), Some(2), "{to}: {err}");
         assert!(err.contains(&*scene.display().to_string()) && err.contains(key) && err.contains(expect), "{to}: {err}");
         assert!(!out.exists(), "{to}: the refused run made {}", out.display());
     }

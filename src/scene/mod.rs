@@ -33,6 +33,30 @@ pub fn sha256_file_hex(path: &std::path::Path) -> std::io::Result<String> {
     Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// Copy the regular file `from` to `to` (permissions too, as `std::fs::copy` does) and return
+/// the SHA-256 of the bytes copied, reading `from` once: what was copied is what was hashed.
+pub fn copy_file_sha256_hex(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<String> {
+    use std::io::{Read, Write};
+    let m = std::fs::metadata(from)?;
+    if !m.is_file() {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"));
+    }
+    let (mut src, mut dst) = (std::fs::File::open(from)?, std::fs::File::create(to)?);
+    let (mut h, mut buf) = (Sha256::new(), vec![0u8; 1 << 16]);
+    loop {
+        let n = match src.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        h.update(&buf[..n]);
+        dst.write_all(&buf[..n])?;
+    }
+    dst.set_permissions(m.permissions())?;
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}
+
 /// SHA-256 of bytes, as lowercase hex (a binary file is hashed as it is, never decoded).
 pub fn sha256_bytes_hex(bytes: &[u8]) -> String {
     let mut h = Sha256::new();

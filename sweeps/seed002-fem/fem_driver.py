@@ -89,11 +89,12 @@ def read_parameters(path):
     return p
 
 
-def run(argv, log, timeout=None):
-    """Runs a program, its output to `log`; returns its exit status."""
+def run(argv, log):
+    """Runs a program, its output to `log`; returns its exit status (softsweep's timeout stops
+    it and this driver)."""
     with open(log, "w") as out:
         try:
-            return subprocess.run(argv, stdout=out, stderr=subprocess.STDOUT, timeout=timeout).returncode
+            return subprocess.run(argv, stdout=out, stderr=subprocess.STDOUT).returncode
         except FileNotFoundError:
             fail(f"{argv[0]}: not found (install it, or name it with ${'GMSH' if 'gmsh' in argv[0] else 'CCX'})")
 
@@ -194,8 +195,8 @@ def lay_fibre(p, nodes, outer, radius, z0, z1, first_node, first_element):
     tw = math.radians(p["winding_angle"])
     pitch = 2 * math.pi * radius * math.tan(tw)
     # Arc length along the helix: ds = dz / sin(theta_w).
-    turns_len = (z1 - z0) / math.sin(tw)
-    count = max(2, math.ceil(turns_len / p["fibre_spacing"])) + 1
+    helix_length = (z1 - z0) / math.sin(tw)
+    count = max(2, math.ceil(helix_length / p["fibre_spacing"])) + 1
     text, ids, coords = ["** The fibre: nodes on the outer surface, tied to it."], [], []
     equations = []
     for i in range(count):
@@ -261,13 +262,13 @@ def read_dat(path):
                 cur = (m.group(1), float(m.group(2)), {})
                 blocks.append(cur)
                 continue
-            f_ = line.split()
-            if cur is not None and len(f_) == 4:
+            fields = line.split()
+            if cur is not None and len(fields) == 4:
                 try:
-                    cur[2][int(f_[0])] = tuple(float(v) for v in f_[1:])
+                    cur[2][int(fields[0])] = tuple(float(v) for v in fields[1:])
                 except ValueError:
                     cur = None
-            elif f_:
+            elif fields:
                 cur = None
     return blocks
 
@@ -317,7 +318,8 @@ def main():
 
     # 2. Sets and faces from the geometry.
     faces = boundary_faces(elements)
-    used = sorted({n for _, _, conn in elements for n in conn})
+    used_set = {n for _, _, conn in elements for n in conn}
+    used = sorted(used_set)
 
     def on(cond, ids):
         return all(cond(nodes[n]) for n in ids)
@@ -343,7 +345,7 @@ def main():
         fail(f"gmsh.inp: the mesh has no {'fixed end' if not fixed else 'free end' if not free else 'cavity' if not cavity else 'mid-length'} faces")
     with open("mesh.inp", "w") as out:
         out.write("** The body's mesh: gmsh's nodes and elements, as CalculiX reads them.\n*NODE, NSET=NALL\n")
-        out.writelines(f"{n}, {x:.12g}, {y:.12g}, {z:.12g}\n" for n, (x, y, z) in sorted(nodes.items()) if n in set(used))
+        out.writelines(f"{n}, {x:.12g}, {y:.12g}, {z:.12g}\n" for n, (x, y, z) in sorted(nodes.items()) if n in used_set)
         for etype in ("C3D20", "C3D15"):
             group = [e for e in elements if e[1] == etype]
             if not group:
@@ -386,17 +388,17 @@ def main():
     deck = open(template).read()
     deck = re.sub(r"\{\{(\w+)\}\}", lambda m: values[m.group(1)], deck)
     open("actuator.inp", "w").write(deck)
-    for stale in ("actuator.dat", "actuator.sta"):
-        if os.path.exists(stale):
-            os.remove(stale)
     # One thread per case unless told: softsweep runs `jobs` cases side by side.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    started = time.time()
     start = time.monotonic()
     status = run([ccx, "-i", "actuator"], "ccx.log")
     seconds = time.monotonic() - start
 
     # 5. The responses at the last converged increment.
-    blocks = read_dat("actuator.dat") if os.path.exists("actuator.dat") else []
+    # Only a .dat this solve wrote (an earlier attempt's is left as it is, and not read).
+    fresh = os.path.exists("actuator.dat") and os.path.getmtime("actuator.dat") >= started - 1.0
+    blocks = read_dat("actuator.dat") if fresh else []
     final = {}
     for name, t, values_ in blocks:
         final[name] = (t, values_)

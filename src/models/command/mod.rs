@@ -204,10 +204,9 @@ impl CommandModel {
                     std::fs::write(&to, filled).map_err(|e| io(&to, e))?;
                 }
                 None => {
-                    std::fs::copy(&f.source, &to).map_err(|e| io(&to, e))?;
                     // The run's identity holds the file's hash from the parse: a file edited
                     // since then would make this case another run's, so the run stops.
-                    let now = crate::scene::sha256_file_hex(&to).map_err(|e| io(&to, e))?;
+                    let now = crate::scene::copy_file_sha256_hex(&f.source, &to).map_err(|e| io(&to, e))?;
                     if now != f.sha256 {
                         return Err(changed(&f.source));
                     }
